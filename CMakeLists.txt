@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled because Debian's PCL config pulls in VTK, whose targets name MPI::MPI_C
+# (see ../shared/docs/KINECT.md, "PCL 1.13: pitfalls").
+project(unstack VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(UNSTACK_WERROR "Treat warnings as errors" OFF)
+option(UNSTACK_SANITIZE_ADDRESS "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(UNSTACK_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
+option(UNSTACK_BUILD_TESTS "Build the tests" ON)
+option(UNSTACK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+add_library(unstack_warnings INTERFACE)
+target_compile_options(unstack_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${UNSTACK_WERROR}>:-Werror>)
+
+if(UNSTACK_SANITIZE_ADDRESS AND UNSTACK_SANITIZE_THREAD)
+  message(FATAL_ERROR "UNSTACK_SANITIZE_ADDRESS and UNSTACK_SANITIZE_THREAD exclude each other")
+endif()
+if(UNSTACK_SANITIZE_ADDRESS)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(UNSTACK_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d ml)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FREENECT REQUIRED IMPORTED_TARGET libfreenect)
+find_package(MPI COMPONENTS C)
+find_package(PCL 1.10 REQUIRED COMPONENTS common io)
+
+# Where the bundled configuration lives when running from the build tree.
+set(UNSTACK_SOURCE_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
+set(UNSTACK_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared")
+
+add_subdirectory(src)
+add_subdirectory(drivers)
+add_subdirectory(src/cli)
+
+if(UNSTACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

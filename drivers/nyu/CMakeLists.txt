@@ -1,0 +1,2 @@
+add_library(unstack_driver_nyu nyu_pair.cpp)
+target_link_libraries(unstack_driver_nyu PUBLIC unstack_io PRIVATE unstack_warnings)

@@ -1,0 +1,3 @@
+add_library(unstack_driver_tum tum.cpp)
+target_link_libraries(unstack_driver_tum PUBLIC unstack_io unstack_driver_nyu
+                      PRIVATE unstack_warnings opencv_imgcodecs opencv_imgproc)

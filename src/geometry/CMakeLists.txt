@@ -1,0 +1,2 @@
+add_library(unstack_geometry depth.cpp)
+target_link_libraries(unstack_geometry PUBLIC unstack_core PRIVATE unstack_warnings)

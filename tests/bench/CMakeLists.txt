@@ -1,0 +1,15 @@
+# Google Benchmark programs, one per stage, written to <build>/bench/.
+find_package(benchmark REQUIRED)
+
+function(unstack_add_benchmark name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark_main unstack_warnings unstack_testing
+                        ${B_LIBS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endfunction()
+
+unstack_add_benchmark(bench_frame SOURCES bench_frame.cpp
+                      LIBS unstack_geometry unstack_driver_fakenect)
+unstack_add_benchmark(bench_support SOURCES bench_support.cpp LIBS unstack_support)
+unstack_add_benchmark(bench_synth SOURCES bench_synth.cpp LIBS unstack_synth)
