@@ -72,7 +72,7 @@ int run_replay(const ReplayCliOptions& o) {
     if (!f) break;
     std::optional<DepthImage> depth;
     if (f->raw_disparity()) {
-      depth = registrar.register_depth(converter.convert(*f->raw_disparity()));
+      depth = registrar.register_disparity(*f->raw_disparity(), converter);
     } else if (f->metric_depth()) {
       depth = f->metric_depth_grid() == Grid::kRgbCamera ? *f->metric_depth()
                                                           : registrar.register_depth(*f->metric_depth());

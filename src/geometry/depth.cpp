@@ -13,11 +13,8 @@ DisparityConverter::DisparityConverter(const DisparityModel& model) {
 DepthImage DisparityConverter::convert(const DisparityImage& raw) const {
   std::vector<float> out(raw.size());
   const std::uint16_t* in = raw.data();
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = lut_[in[i] & 2047u];
-  // Values above 2047 (the top five bits set) are not 11-bit readings: invalid.
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    if (in[i] > 2047u) out[i] = 0.0f;
-  }
+  // Values above 2047 (any of the top five bits set) are not 11-bit readings: invalid.
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = in[i] > 2047u ? 0.0f : lut_[in[i]];
   return {raw.width(), raw.height(), std::move(out)};
 }
 
@@ -35,39 +32,67 @@ DepthRegistrar::DepthRegistrar(const Calibration& calibration) : calib_(calibrat
   }
 }
 
-DepthImage DepthRegistrar::register_depth(const DepthImage& depth) const {
-  const auto& kd = calib_.depth;
-  const auto& kc = calib_.rgb;
-  if (depth.width() != kd.width || depth.height() != kd.height) {
-    throw std::invalid_argument("register_depth: depth image is " + std::to_string(depth.width()) +
-                                "x" + std::to_string(depth.height()) + ", calibration expects " +
-                                std::to_string(kd.width) + "x" + std::to_string(kd.height));
-  }
-  std::vector<float> out(static_cast<std::size_t>(kc.width) * static_cast<std::size_t>(kc.height),
-                         std::numeric_limits<float>::infinity());
-  const float fx = static_cast<float>(kc.fx), fy = static_cast<float>(kc.fy);
-  const float cx = static_cast<float>(kc.cx), cy = static_cast<float>(kc.cy);
-  const Eigen::Vector3f t = calib_.t_CD.cast<float>();
-  const float* d = depth.data();
+namespace {
+
+/// The registration loop, shared by metric depth and raw disparity: `depth_of(i)` gives pixel i's
+/// depth in metres (0 = none). Rounds to the nearest RGB pixel centre (pixel u covers
+/// [u - 0.5, u + 0.5)); an RGB pixel keeps the nearest depth that lands on it (z-buffer), and
+/// pixels that receive none stay 0.
+template <class DepthOf>
+DepthImage project(const Calibration& calib, const std::vector<Eigen::Vector3f>& rays,
+                   DepthOf depth_of) {
+  const auto& kc = calib.rgb;
   const int w = kc.width, h = kc.height;
-  for (std::size_t i = 0; i < rays_.size(); ++i) {
-    const float z = d[i];
+  std::vector<float> out(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0f);
+  const float fx = static_cast<float>(kc.fx), fy = static_cast<float>(kc.fy);
+  // +0.5 folded in: truncation of a value >= 0 then rounds to the nearest centre.
+  const float cx = static_cast<float>(kc.cx) + 0.5f, cy = static_cast<float>(kc.cy) + 0.5f;
+  const float tx = static_cast<float>(calib.t_CD.x()), ty = static_cast<float>(calib.t_CD.y()),
+              tz = static_cast<float>(calib.t_CD.z());
+  const float wf = static_cast<float>(w), hf = static_cast<float>(h);
+  float* o = out.data();
+  const std::size_t n = rays.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float z = depth_of(i);
     if (!(z > 0.0f)) continue;
-    const Eigen::Vector3f p = z * rays_[i] + t;
-    if (p.z() <= 0.0f) continue;
-    const float inv = 1.0f / p.z();
-    // Round to the nearest pixel centre: pixel (u, v) covers [u - 0.5, u + 0.5).
-    const int u = static_cast<int>(std::floor(fx * p.x() * inv + cx + 0.5f));
-    const int v = static_cast<int>(std::floor(fy * p.y() * inv + cy + 0.5f));
-    if (u < 0 || v < 0 || u >= w || v >= h) continue;
-    float& slot = out[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
-                      static_cast<std::size_t>(u)];
-    if (p.z() < slot) slot = p.z();
-  }
-  for (float& z : out) {
-    if (z == std::numeric_limits<float>::infinity()) z = 0.0f;
+    const Eigen::Vector3f& r = rays[i];
+    const float pz = z * r.z() + tz;
+    if (pz <= 0.0f) continue;
+    const float inv = 1.0f / pz;
+    const float fu = fx * (z * r.x() + tx) * inv + cx;
+    const float fv = fy * (z * r.y() + ty) * inv + cy;
+    if (!(fu >= 0.0f && fv >= 0.0f && fu < wf && fv < hf)) continue;
+    float& slot = o[static_cast<std::size_t>(fv) * static_cast<std::size_t>(w) +
+                    static_cast<std::size_t>(fu)];
+    if (slot == 0.0f || pz < slot) slot = pz;
   }
   return {w, h, std::move(out)};
+}
+
+}  // namespace
+
+DepthImage DepthRegistrar::register_depth(const DepthImage& depth) const {
+  check_size(depth.width(), depth.height());
+  const float* d = depth.data();
+  return project(calib_, rays_, [d](std::size_t i) { return d[i]; });
+}
+
+DepthImage DepthRegistrar::register_disparity(const DisparityImage& raw,
+                                              const DisparityConverter& converter) const {
+  check_size(raw.width(), raw.height());
+  const std::uint16_t* d = raw.data();
+  return project(calib_, rays_, [d, &converter](std::size_t i) {
+    return d[i] > 2047u ? 0.0f : converter.metres(d[i]);
+  });
+}
+
+void DepthRegistrar::check_size(int width, int height) const {
+  const auto& kd = calib_.depth;
+  if (width != kd.width || height != kd.height) {
+    throw std::invalid_argument("register_depth: depth image is " + std::to_string(width) + "x" +
+                                std::to_string(height) + ", calibration expects " +
+                                std::to_string(kd.width) + "x" + std::to_string(kd.height));
+  }
 }
 
 Cloud depth_to_cloud(const DepthImage& depth, const Intrinsics& k) {
@@ -94,8 +119,8 @@ std::optional<DepthImage> registered_depth(const Frame& frame, const Calibration
     return DepthRegistrar(calibration).register_depth(*frame.metric_depth());
   }
   if (frame.raw_disparity()) {
-    const DepthImage metric = DisparityConverter(calibration.disparity).convert(*frame.raw_disparity());
-    return DepthRegistrar(calibration).register_depth(metric);
+    return DepthRegistrar(calibration)
+        .register_disparity(*frame.raw_disparity(), DisparityConverter(calibration.disparity));
   }
   return std::nullopt;
 }

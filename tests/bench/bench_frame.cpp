@@ -37,7 +37,7 @@ void BM_ReadConvertRegister(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) {
     const Frame f = rec.read(i++ % rec.size());
-    const DepthImage d = reg.register_depth(conv.convert(*f.raw_disparity()));
+    const DepthImage d = reg.register_disparity(*f.raw_disparity(), conv);
     benchmark::DoNotOptimize(d.data());
   }
 }
@@ -65,6 +65,20 @@ void BM_ConvertRegister(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ConvertRegister)->Unit(benchmark::kMillisecond);
+
+// The fused path the pipeline uses: disparity straight into the RGB grid.
+void BM_RegisterDisparity(benchmark::State& state) {
+  FakenectRecording rec(dump_dir());
+  const Calibration& c = rec.info().calibration;
+  const DisparityConverter conv(c.disparity);
+  const DepthRegistrar reg(c);
+  const Frame f = rec.read(0);
+  for (auto _ : state) {
+    const DepthImage d = reg.register_disparity(*f.raw_disparity(), conv);
+    benchmark::DoNotOptimize(d.data());
+  }
+}
+BENCHMARK(BM_RegisterDisparity)->Unit(benchmark::kMillisecond);
 
 void BM_Cloud(benchmark::State& state) {
   FakenectRecording rec(dump_dir());

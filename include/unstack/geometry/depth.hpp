@@ -43,8 +43,12 @@ class DepthRegistrar {
  public:
   explicit DepthRegistrar(const Calibration& calibration);
   [[nodiscard]] DepthImage register_depth(const DepthImage& depth_on_depth_grid) const;
+  /// The same for raw disparity, converted on the fly (no intermediate metric image).
+  [[nodiscard]] DepthImage register_disparity(const DisparityImage& raw_on_depth_grid,
+                                              const DisparityConverter& converter) const;
 
  private:
+  void check_size(int width, int height) const;
   Calibration calib_;
   std::vector<Eigen::Vector3f> rays_;  ///< R_CD * K_D^-1 * (u, v, 1) per depth pixel
 };
@@ -54,7 +58,8 @@ class DepthRegistrar {
 
 /// Metric depth on the RGB grid for a frame, from whatever depth it carries (raw disparity is
 /// converted and registered; metric depth on the depth grid is registered; on the RGB grid it is
-/// returned as is). Empty optional when the frame has no depth.
+/// returned as is). Empty optional when the frame has no depth. A convenience that builds the
+/// tables on each call: a stage that runs per frame holds a DepthRegistrar instead.
 [[nodiscard]] std::optional<DepthImage> registered_depth(const Frame& frame,
                                                          const Calibration& calibration);
 

@@ -102,6 +102,21 @@ TEST(Registration, HolesStayHoles) {
   }
 }
 
+// Registering raw disparity directly equals converting, then registering.
+TEST(Registration, RawDisparityPathEqualsTwoStepPath) {
+  const Calibration c = Calibration::nyu_default();
+  const DisparityConverter conv(c.disparity);
+  const DepthRegistrar reg(c);
+  std::vector<std::uint16_t> px(W * H);
+  std::uint32_t state = 12345u;  // fixed LCG: a varied scene with holes and out-of-range values
+  for (auto& p : px) {
+    state = state * 1664525u + 1013904223u;
+    p = static_cast<std::uint16_t>(300 + (state >> 16) % 1800);
+  }
+  const DisparityImage raw(W, H, std::move(px));
+  EXPECT_EQ(reg.register_disparity(raw, conv), reg.register_depth(conv.convert(raw)));
+}
+
 // Raw 2047 and values beyond the model's range are invalid after conversion.
 TEST(Disparity, InvalidRawValuesBecomeZero) {
   const DisparityConverter conv{DisparityModel{}};
