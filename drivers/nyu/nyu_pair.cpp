@@ -15,6 +15,7 @@ class NyuPair final : public IndexedRecording {
       if (!std::filesystem::is_regular_file(p)) throw InputError(p.string(), "missing");
     }
     info_.kind = "nyu";
+    info_.has_timing = false;
     info_.location = depth_.string() + "," + color_.string();
     info_.calibration = calibration.value_or(Calibration::nyu_default());
     times_ = {0.0};

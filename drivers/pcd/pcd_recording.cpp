@@ -77,6 +77,7 @@ class PcdRecording final : public IndexedRecording {
  public:
   PcdRecording(const fs::path& path, const std::optional<Calibration>& calibration) {
     info_.kind = "pcd";
+    info_.has_timing = false;
     info_.location = path.string();
     if (fs::is_directory(path)) {
       for (const auto& e : fs::directory_iterator(path)) {

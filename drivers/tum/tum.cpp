@@ -93,6 +93,7 @@ class TumRecording final : public IndexedRecording {
     times_ = std::move(times);
   }
   void add_problem(std::string problem) { info_.problems.push_back(std::move(problem)); }
+  void set_untimed() { info_.has_timing = false; }
   [[nodiscard]] Frame read(std::size_t index) const override {
     const Pair& p = pairs_.at(index);
     const auto& k = info_.calibration.rgb;
@@ -155,9 +156,12 @@ std::unique_ptr<Recording> open_tum_pair(const fs::path& depth_png, const fs::pa
   for (const auto& p : {depth_png, color_png}) {
     if (!fs::is_regular_file(p)) throw InputError(p.string(), "missing");
   }
-  return std::make_unique<TumRecording>(depth_png.string() + "," + color_png.string(),
-                                        std::vector<TumRecording::Pair>{{depth_png, color_png, 0.0}},
-                                        std::vector<double>{0.0}, calibration);
+  auto rec = std::make_unique<TumRecording>(
+      depth_png.string() + "," + color_png.string(),
+      std::vector<TumRecording::Pair>{{depth_png, color_png, 0.0}}, std::vector<double>{0.0},
+      calibration);
+  rec->set_untimed();
+  return rec;
 }
 
 }  // namespace unstack

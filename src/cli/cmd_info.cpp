@@ -76,8 +76,11 @@ int run_info(const InfoOptions& o) {
   j["frames"] = n;
   j["frames_read"] = frames;
   j["frames_corrupt"] = corrupt;
-  j["duration_s"] = duration;
-  j["rate_hz"] = rate;
+  j["timing"] = info.has_timing;
+  if (info.has_timing) {
+    j["duration_s"] = duration;
+    j["rate_hz"] = rate;
+  }
   j["depth_resolution"] = {dw, dh};
   j["rgb_resolution"] = {cw, ch};
   j["frames_with_rgb"] = with_rgb;
@@ -97,7 +100,11 @@ int run_info(const InfoOptions& o) {
     std::printf("source        %s (%s)\n", info.location.c_str(), info.kind.c_str());
     std::printf("calibration   %s\n", info.calibration.name.c_str());
     std::printf("frames        %zu (%zu read, %zu corrupt, %zu with RGB)\n", n, frames, corrupt, with_rgb);
-    std::printf("duration      %.3f s, %.2f Hz\n", duration, rate);
+    if (info.has_timing) {
+      std::printf("duration      %.3f s, %.2f Hz\n", duration, rate);
+    } else {
+      std::printf("duration      none recorded (frames are spaced 1/30 s apart for replay)\n");
+    }
     std::printf("resolution    depth %dx%d, rgb %dx%d\n", dw, dh, cw, ch);
     std::printf("valid depth   %.1f %%\n", 100.0 * valid);
     std::printf("accelerometer %s", with_accel ? "yes" : "no");

@@ -22,6 +22,9 @@ struct SourceInfo {
   std::string location;  ///< the path or spec it was opened from
   Calibration calibration;  ///< the geometry of its frames
   bool has_accel = false;
+  /// Whether frame times are recorded ones; false when the source has none and frames are spaced
+  /// 1/30 s apart (PCD files, single pairs).
+  bool has_timing = true;
   bool has_labels = false;
   /// Problems found while opening that did not stop it (an entry skipped, an RGB never paired).
   std::vector<std::string> problems;

@@ -39,10 +39,23 @@ TEST(Cli, InfoOnOpenIssDesk) {
   EXPECT_EQ(j["frames_corrupt"], 0);
   EXPECT_TRUE(j["accelerometer"].get<bool>());
   EXPECT_FALSE(j["labels"].get<bool>());
+  EXPECT_TRUE(j["timing"].get<bool>());
   EXPECT_NEAR(j["rate_hz"].get<double>(), 30.0, 2.0);
   EXPECT_EQ(j["depth_resolution"], nlohmann::json::array({640, 480}));
   EXPECT_GT(j["gravity_depth_camera"][1].get<double>(), 0.95);
   EXPECT_GT(j["valid_depth_share"].get<double>(), 0.5);
+}
+
+// PCD files carry no time: info says so instead of reporting a made-up rate.
+TEST(Cli, InfoOnUntimedPcd) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn");
+  const auto r = run_unstack("info --json " + testing::real_data("osd-learn/learn20.pcd").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_FALSE(j["timing"].get<bool>());
+  EXPECT_FALSE(j.contains("rate_hz"));
+  EXPECT_TRUE(j["labels"].get<bool>());
+  EXPECT_EQ(j["frames"], 1);
 }
 
 TEST(Cli, BadInputExitCodes) {

@@ -1,0 +1,100 @@
+// The live Kinect v1 source: libfreenect's sync API behind a watchdog.
+//
+// Threading: LiveSource owns two reader threads (depth + accelerometer, RGB) that block inside
+// libfreenect; next() is called from one consumer thread at a time. libfreenect's sync calls have
+// no timeout, so a stalled or unplugged Kinect (and Debian's fakenect after the last recorded
+// frame) leaves a reader blocked forever. The watchdog in next() notices that no depth frame came
+// for `LiveOptions::timeout` and reports it (DeviceError, or the end of the stream). A blocked reader
+// cannot be joined or cancelled: it is detached and `threads_abandoned()` becomes true. The process
+// must then end with std::_Exit after flushing its outputs (normal exit would run static
+// destructors under a thread that still sits inside libfreenect). The CLI does exactly that.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "unstack/core/calibration.hpp"
+#include "unstack/io/source.hpp"
+
+namespace unstack {
+
+/// What a stall (no depth frame for `timeout`) means.
+enum class StallPolicy : std::uint8_t {
+  kError,        ///< next() throws DeviceError (a real Kinect that stopped or was unplugged)
+  kEndOfStream,  ///< next() returns nothing (fakenect at the end of its recording)
+};
+
+struct LiveOptions {
+  int device_index = 0;
+  /// Watchdog: no depth frame for this long is a stall. The Kinect gives one every ~33 ms.
+  std::chrono::milliseconds timeout{1000};
+  /// Allowance for the first frame (a real Kinect takes a second or two to start streaming).
+  std::chrono::milliseconds first_frame_timeout{5000};
+  StallPolicy on_stall = StallPolicy::kError;
+  /// On a stall, restart libfreenect and wait up to `reconnect_window` for a device to stream
+  /// again before applying `on_stall`. Best effort: the old, blocked reader is abandoned.
+  bool reconnect = false;
+  std::chrono::milliseconds reconnect_window{10000};
+  bool rgb = true;
+  bool accel = true;
+  /// RGB is attached to a depth frame when the device timestamps differ by at most this many
+  /// seconds (the counter runs at ~60 MHz and wraps; the difference is taken modulo 2^32).
+  double pair_tolerance_s = 0.05;
+  /// Frames read but not yet taken by next(); when full, the oldest is dropped and counted.
+  std::size_t queue_capacity = 2;
+  Calibration calibration = Calibration::nyu_default();
+};
+
+/// Counters, all since construction.
+struct LiveStats {
+  std::uint64_t frames = 0;         ///< depth frames yielded by next()
+  std::uint64_t with_rgb = 0;       ///< of those, with an RGB image paired in time
+  std::uint64_t queue_dropped = 0;  ///< read but dropped because next() was not called in time
+  std::uint64_t stalls = 0;
+  std::uint64_t reconnects = 0;
+};
+
+class LiveSource final : public FrameSource {
+ public:
+  /// Checks that libfreenect sees a Kinect at `options.device_index` and starts the readers.
+  /// Throws DeviceError ("no Kinect found ...") when there is none; nothing is left running then.
+  explicit LiveSource(LiveOptions options);
+  /// Stops the readers: joins them when they come back within the timeout, else abandons them.
+  ~LiveSource() override;
+  LiveSource(const LiveSource&) = delete;
+  LiveSource& operator=(const LiveSource&) = delete;
+
+  [[nodiscard]] const SourceInfo& info() const override { return info_; }
+  /// The oldest unread frame (raw 11-bit disparity on the depth grid, RGB and accelerometer when
+  /// available), blocking at most the watchdog timeout. On a stall: reconnects if asked, then
+  /// throws DeviceError (StallPolicy::kError) or returns nothing (kEndOfStream). Throws
+  /// DeviceError when libfreenect reports a read error.
+  std::optional<Frame> next() override;
+  [[nodiscard]] LiveStats stats() const;
+
+  /// Number of Kinects libfreenect sees (0 when it cannot even initialise).
+  static int device_count();
+  /// True when this process has run under Debian's fakenect (FAKENECT_PATH is set).
+  static bool under_fakenect();
+  /// True once any LiveSource has abandoned a reader blocked inside libfreenect: end the process
+  /// with std::_Exit (see the header comment).
+  static bool threads_abandoned();
+
+  /// Implementation detail: the state the reader threads share with the source (live_source.cpp).
+  struct Shared;
+
+ private:
+  void start_readers();
+  bool stop_readers(std::chrono::milliseconds wait);
+
+  LiveOptions options_;
+  SourceInfo info_;
+  std::shared_ptr<Shared> shared_;  // shared with the reader threads, which may outlive *this
+  std::uint64_t next_sequence_ = 0;
+  std::uint64_t dropped_before_ = 0;  // queue drops of earlier connections (reconnects)
+  LiveStats stats_;
+};
+
+}  // namespace unstack
