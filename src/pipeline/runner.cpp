@@ -1,0 +1,312 @@
+// The sequential and flow-graph runners (contracts in runner.hpp).
+//
+// Graph threading: the reader thread owns source.next(); the calling thread (the feeder) owns
+// admission (numbering, try_put into the limiter); the oneTBB workers of a task_arena sized
+// `threads` run the stage nodes; the serial sink node runs the user's sink. `mu` guards the
+// mailbox, the reader/feeder flags and the drop counter; the sink takes it only to count a
+// completion and wake the feeder.
+#include "unstack/pipeline/runner.hpp"
+
+#include <oneapi/tbb/flow_graph.h>
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+namespace unstack::pipeline {
+
+namespace {
+
+namespace flow = oneapi::tbb::flow;
+using namespace std::chrono_literals;
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+double latency_ms(const FrameContext& ctx, const RunOptions& o) {
+  if (o.latency_from_host_time) return (unix_now() - ctx.frame().host_time()) * 1000.0;
+  return std::chrono::duration<double, std::milli>(Clock::now() - ctx.born()).count();
+}
+
+void run_stage(const StageSlot& stage, std::size_t index, FrameContext& ctx, Profiler& profiler) {
+  const auto begin = Clock::now();
+  stage.process(ctx);
+  profiler.record_stage(index, ctx, begin, Clock::now());
+}
+
+std::vector<std::string> names_of(const Pipeline& p) {
+  std::vector<std::string> names;
+  for (const auto& s : p.stages()) names.push_back(s.name);
+  return names;
+}
+
+void finish_result(RunResult& r, const Profiler& profiler, Clock::time_point start) {
+  r.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+  r.stages = profiler.stage_summaries();
+  r.latency = profiler.output_summary();
+  r.trace = profiler.trace();
+}
+
+}  // namespace
+
+RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Sink& sink,
+                         const RunOptions& o) {
+  RunResult r;
+  r.runner = RunnerKind::kSequential;
+  r.threads = 1;
+  r.max_in_flight = 1;
+  r.stage_names = names_of(pipeline);
+  const auto start = Clock::now();
+  Profiler profiler(pipeline.stages().size(), o.trace, start);
+  std::uint64_t admitted = 0;
+  try {
+    while (!(o.should_stop && o.should_stop())) {
+      if (o.max_frames && admitted >= *o.max_frames) break;
+      auto frame = source.next();
+      if (!frame) break;
+      FrameContext ctx(std::move(*frame), admitted++, Clock::now());
+      r.peak_in_flight = 1;
+      try {
+        for (std::size_t i = 0; i < pipeline.stages().size(); ++i) {
+          run_stage(pipeline.stages()[i], i, ctx, profiler);
+        }
+        ctx.set_latency_ms(latency_ms(ctx, o));
+        if (sink) sink(ctx);
+      } catch (...) {
+        ++r.failed;
+        r.error = std::current_exception();
+        break;
+      }
+      profiler.record_output(ctx.latency_ms());
+      ++r.frames;
+      if (ctx.replanned()) ++r.replans;
+    }
+  } catch (...) {
+    r.error = std::current_exception();  // from the source
+  }
+  finish_result(r, profiler, start);
+  return r;
+}
+
+namespace {
+
+struct InFlight {
+  InFlight(Frame f, std::uint64_t admitted, Clock::time_point born)
+      : ctx(std::move(f), admitted, born) {}
+  FrameContext ctx;
+  bool failed = false;
+};
+using Msg = std::shared_ptr<InFlight>;
+
+struct Waiting {
+  Frame frame;
+  Clock::time_point born;
+};
+
+}  // namespace
+
+RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& sink,
+                    const RunOptions& o) {
+  RunResult r;
+  r.runner = RunnerKind::kGraph;
+  r.threads = o.threads > 0 ? o.threads
+                            : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  r.max_in_flight = o.max_in_flight > 0 ? o.max_in_flight : static_cast<std::size_t>(r.threads) + 1;
+  r.stage_names = names_of(pipeline);
+  const auto start = Clock::now();
+  Profiler profiler(pipeline.stages().size(), o.trace, start);
+
+  // KINECT.md: workers are capped at max_allowed_parallelism - 1, and a task_arena alone does not
+  // lift the cap; N + 1 gives the arena its N workers. No slot is reserved for the feeder, which
+  // only enters to try_put.
+  oneapi::tbb::global_control parallelism(oneapi::tbb::global_control::max_allowed_parallelism,
+                                          static_cast<std::size_t>(r.threads) + 1);
+  oneapi::tbb::task_arena arena(r.threads, 0);
+
+  std::mutex mu;
+  std::condition_variable cv;
+  std::optional<Waiting> mailbox;
+  bool reader_done = false;
+  bool stop = false;
+  std::exception_ptr source_error;
+  std::mutex error_mu;
+  std::exception_ptr stage_error;
+  std::atomic<bool> stage_failed{false};
+  std::atomic<std::uint64_t> completions{0};
+
+  std::unique_ptr<flow::graph> graph;
+  std::vector<std::shared_ptr<void>> nodes;  // destroyed before `graph` (declared after it)
+  flow::limiter_node<Msg>* limiter = nullptr;
+
+  arena.execute([&] {
+    graph = std::make_unique<flow::graph>();
+    auto lim = std::make_shared<flow::limiter_node<Msg>>(*graph, r.max_in_flight);
+    limiter = lim.get();
+    nodes.push_back(lim);
+    flow::sender<Msg>* prev = lim.get();
+    bool ordered = true;
+    auto add_sequencer = [&] {
+      auto seq = std::make_shared<flow::sequencer_node<Msg>>(
+          *graph, [](const Msg& m) { return static_cast<std::size_t>(m->ctx.admitted()); });
+      flow::make_edge(*prev, *seq);
+      prev = seq.get();
+      nodes.push_back(seq);
+      ordered = true;
+    };
+    for (std::size_t i = 0; i < pipeline.stages().size(); ++i) {
+      const StageSlot& stage = pipeline.stages()[i];
+      if (stage.stateful && !ordered) add_sequencer();
+      auto node = std::make_shared<flow::function_node<Msg, Msg>>(
+          *graph, stage.stateful ? flow::serial : flow::unlimited, [&, i](Msg m) {
+            if (m->failed) return m;
+            try {
+              run_stage(pipeline.stages()[i], i, m->ctx, profiler);
+            } catch (...) {
+              m->failed = true;
+              std::lock_guard lock(error_mu);
+              if (!stage_error) stage_error = std::current_exception();
+              stage_failed.store(true);
+            }
+            return m;
+          });
+      flow::make_edge(*prev, *node);
+      prev = node.get();
+      nodes.push_back(node);
+      if (!stage.stateful) ordered = false;
+    }
+    if (!ordered) add_sequencer();
+    auto out = std::make_shared<flow::function_node<Msg, flow::continue_msg>>(
+        *graph, flow::serial, [&](Msg m) {
+          if (m->failed) {
+            ++r.failed;
+          } else {
+            try {
+              m->ctx.set_latency_ms(latency_ms(m->ctx, o));
+              if (sink) sink(m->ctx);
+              profiler.record_output(m->ctx.latency_ms());
+              ++r.frames;
+              if (m->ctx.replanned()) ++r.replans;
+            } catch (...) {
+              ++r.failed;
+              std::lock_guard lock(error_mu);
+              if (!stage_error) stage_error = std::current_exception();
+              stage_failed.store(true);
+            }
+          }
+          {
+            std::lock_guard lock(mu);
+            completions.fetch_add(1);
+          }
+          cv.notify_all();
+          return flow::continue_msg{};
+        });
+    flow::make_edge(*prev, *out);
+    flow::make_edge(*out, lim->decrementer());
+    nodes.push_back(out);
+  });
+
+  std::thread reader([&] {
+    try {
+      for (;;) {
+        {
+          std::lock_guard lock(mu);
+          if (stop) break;
+        }
+        auto frame = source.next();  // bounded by the source (a LiveSource has a watchdog)
+        const auto born = Clock::now();
+        std::unique_lock lock(mu);
+        if (!frame || stop) break;
+        if (mailbox && o.drop_when_busy) {
+          ++r.dropped;  // the waiting frame is the oldest unstarted one: it goes
+        } else {
+          while (mailbox && !stop) cv.wait_for(lock, 100ms);
+          if (stop) break;
+        }
+        mailbox = Waiting{std::move(*frame), born};
+        cv.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard lock(mu);
+      source_error = std::current_exception();
+    }
+    std::lock_guard lock(mu);
+    reader_done = true;
+    cv.notify_all();
+  });
+
+  std::uint64_t admitted = 0;
+  {
+    std::unique_lock lock(mu);
+    for (;;) {
+      if ((o.should_stop && o.should_stop()) || stage_failed.load() ||
+          (o.max_frames && admitted >= *o.max_frames)) {
+        break;
+      }
+      if (!mailbox) {
+        if (reader_done) break;
+        cv.wait_for(lock, 50ms);
+        continue;
+      }
+      // Live: take the frame out so that a newer one arriving meanwhile does not count it as
+      // dropped if it gets in. Replay: leave it in, so the reader waits instead of dropping.
+      Waiting w = o.drop_when_busy ? std::move(*mailbox) : *mailbox;
+      if (o.drop_when_busy) mailbox.reset();
+      const std::uint64_t seen = completions.load();
+      lock.unlock();
+      auto msg = std::make_shared<InFlight>(w.frame, admitted, w.born);
+      const bool in = limiter->try_put(msg);  // spawns into the graph's arena
+      lock.lock();
+      if (in) {
+        ++admitted;
+        if (!o.drop_when_busy) mailbox.reset();
+        r.peak_in_flight = std::max<std::size_t>(
+            r.peak_in_flight, static_cast<std::size_t>(admitted - completions.load()));
+        cv.notify_all();
+        continue;
+      }
+      if (o.drop_when_busy) {
+        if (mailbox) {
+          ++r.dropped;  // a newer frame came while we tried: ours is the oldest unstarted
+        } else {
+          mailbox = std::move(w);
+        }
+      }
+      if (completions.load() != seen) {
+        // A frame completed but its decrement may not have reached the limiter yet.
+        lock.unlock();
+        std::this_thread::sleep_for(50us);
+        lock.lock();
+      } else {
+        cv.wait_for(lock, 20ms, [&] { return completions.load() != seen; });
+      }
+    }
+    stop = true;
+    cv.notify_all();
+  }
+  arena.execute([&] { graph->wait_for_all(); });
+  reader.join();
+  nodes.clear();
+  graph.reset();
+
+  if (stage_error) {
+    r.error = stage_error;
+  } else if (source_error) {
+    r.error = source_error;
+  }
+  finish_result(r, profiler, start);
+  return r;
+}
+
+RunResult run(FrameSource& source, const Pipeline& pipeline, const Sink& sink,
+              const RunOptions& options) {
+  return options.runner == RunnerKind::kGraph ? run_graph(source, pipeline, sink, options)
+                                              : run_sequential(source, pipeline, sink, options);
+}
+
+}  // namespace unstack::pipeline
