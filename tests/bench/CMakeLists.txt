@@ -13,3 +13,6 @@ unstack_add_benchmark(bench_frame SOURCES bench_frame.cpp
                       LIBS unstack_geometry unstack_driver_fakenect)
 unstack_add_benchmark(bench_support SOURCES bench_support.cpp LIBS unstack_support)
 unstack_add_benchmark(bench_synth SOURCES bench_synth.cpp LIBS unstack_synth)
+if(TARGET unstack_segment AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_segment.cpp)
+  unstack_add_benchmark(bench_segment SOURCES bench_segment.cpp LIBS unstack_segment unstack_drivers unstack_driver_pcd)
+endif()

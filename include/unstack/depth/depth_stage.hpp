@@ -1,0 +1,117 @@
+// The depth stage: hole filling and edge-preserving smoothing of registered depth guided by RGB,
+// organised normals, and the gravity direction.
+//
+// Input and output depth are metres on the RGB grid, 0 = no reading. Points, normals and gravity
+// are in the RGB camera frame C (x right, y down, z forward). Normals are unit vectors facing the
+// camera (n . p < 0), NaN where there is no reliable normal. OpenCV and PCL stay out of this header.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "unstack/core/calibration.hpp"
+#include "unstack/core/frame.hpp"
+#include "unstack/core/image.hpp"
+#include "unstack/geometry/depth.hpp"
+
+namespace unstack {
+
+/// Unit normals, NaN where unknown (same layout as Cloud).
+using NormalImage = Image<Point3f>;
+/// 1 where the value was filled (no reading in the input), 0 elsewhere.
+using MaskImage = Image<std::uint8_t>;
+
+/// The filter used by normalised convolution to fill holes and smooth (docs/SEGMENTATION.md has
+/// the measurements that chose the default).
+enum class DepthFilter : std::uint8_t {
+  kNone,             ///< no filling, no smoothing
+  kBox,              ///< unguided box filter (baseline)
+  kJointBilateral,   ///< ximgproc::jointBilateralFilter guided by RGB
+  kGuided,           ///< ximgproc::guidedFilter guided by RGB
+  kFastGlobalSmoother,  ///< ximgproc::fastGlobalSmootherFilter guided by RGB
+};
+
+[[nodiscard]] std::string to_string(DepthFilter filter);
+/// Parses "none", "box", "joint-bilateral", "guided", "fgs"; throws std::invalid_argument.
+[[nodiscard]] DepthFilter parse_depth_filter(const std::string& name);
+
+struct DepthStageConfig {
+  DepthFilter filter = DepthFilter::kJointBilateral;
+  int radius = 4;               ///< filter window radius, pixels
+  double sigma_colour = 12.0;   ///< RGB range sigma (0..255 units) for the guided filters
+  /// A hole is filled only when the valid depths around it (window radius) span less than
+  /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an
+  /// object boundary, an IR shadow) stays a hole.
+  double spread_abs = 0.01;
+  double spread_rel = 0.01;
+  double min_support = 0.25;    ///< minimum share of filter weight on valid pixels to fill
+  /// A valid pixel is replaced by the smoothed value only when they differ by less than
+  /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
+  double smooth_sigmas = 3.0;
+  int normal_radius = 3;        ///< half-width of the difference stencil for normals, pixels
+  bool compute_normals = true;
+  bool estimate_gravity = true;
+};
+
+struct DepthStageResult {
+  DepthImage depth;     ///< filled and smoothed, metres, RGB grid, 0 = none
+  MaskImage filled;     ///< pixels filled by this stage
+  Cloud cloud;          ///< organised points of `depth`, RGB camera frame, NaN = none
+  NormalImage normals;  ///< empty when compute_normals is false
+  /// Unit gravity direction in the RGB camera frame, when known.
+  std::optional<Eigen::Vector3d> gravity;
+  std::string gravity_source;  ///< "accelerometer", "dominant-plane" or "" (unknown)
+};
+
+/// Kinect v1 axial noise (Nguyen et al. 2012): sigma_z = 0.0012 + 0.0019 (z - 0.4)^2, metres.
+[[nodiscard]] inline double kinect_sigma_z(double z) {
+  return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
+}
+
+/// The stage object. process() is const and keeps no state, so one instance may serve several
+/// threads.
+class DepthStage {
+ public:
+  DepthStage(const Calibration& calibration, DepthStageConfig config = {});
+
+  /// Registered depth of `frame` filtered, with normals and gravity. Throws InputError when the
+  /// frame has no depth. Without RGB the guided filters fall back to the box filter.
+  [[nodiscard]] DepthStageResult process(const Frame& frame) const;
+  /// The same on depth already on the RGB grid; `rgb` may be empty; `accel` optional.
+  [[nodiscard]] DepthStageResult process(const DepthImage& depth_on_rgb_grid, const RgbImage& rgb,
+                                         const std::optional<AccelSample>& accel = {}) const;
+  /// Hole filling and smoothing only (no normals, no gravity).
+  [[nodiscard]] DepthImage filter(const DepthImage& depth_on_rgb_grid, const RgbImage& rgb,
+                                  MaskImage* filled = nullptr) const;
+
+  [[nodiscard]] const DepthStageConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const Calibration& calibration() const noexcept { return calib_; }
+
+ private:
+  Calibration calib_;
+  DepthStageConfig config_;
+};
+
+/// Organised normals from an organised cloud by central differences over +-radius pixels, falling
+/// back to one-sided differences at depth discontinuities (jump > 4 sigma_z + 1 cm).
+[[nodiscard]] NormalImage compute_normals(const Cloud& cloud, int radius);
+
+/// A plane n . p + offset = 0 in the RGB camera frame, n unit and facing the camera.
+struct PlaneFit {
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  double offset = 0;        ///< metres
+  std::size_t inliers = 0;  ///< sampled points (every 4th pixel in x and y) within tolerance
+};
+
+/// The dominant plane: the largest set of points sharing one normal (within 15 degrees) and one
+/// offset (within 1.5 cm + 3 sigma_z), found by a fixed-seed sample of candidate pixels and refined
+/// by least squares. Planes facing up in the image (normal y < -0.3) are preferred. Nothing when no
+/// plane covers at least 5 % of the sampled valid points.
+[[nodiscard]] std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& normals);
+
+/// Gravity (unit, RGB camera frame) as the opposite of the dominant plane's normal.
+[[nodiscard]] std::optional<Eigen::Vector3d> gravity_from_dominant_plane(const Cloud& cloud,
+                                                                         const NormalImage& normals);
+
+}  // namespace unstack

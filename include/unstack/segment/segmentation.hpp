@@ -1,0 +1,108 @@
+// Segmentation of one RGB-D frame into large planes (table, floor, wall) and object regions.
+//
+// Labels are on the RGB grid, 0 = no region. Region ids are >= 1 and unique within a
+// segmentation; the incremental call keeps the ids of unchanged regions from the previous one.
+// 3D quantities are metres in the RGB camera frame C (x right, y down, z forward).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "unstack/core/calibration.hpp"
+#include "unstack/core/frame.hpp"
+#include "unstack/core/image.hpp"
+#include "unstack/depth/depth_stage.hpp"
+
+namespace unstack {
+
+enum class RegionKind : std::uint8_t {
+  kPlane,   ///< a large plane: table top, floor, wall
+  kObject,  ///< anything else
+};
+
+struct Region {
+  std::uint16_t id = 0;
+  RegionKind kind = RegionKind::kObject;
+  std::size_t pixels = 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< metres, camera frame
+  Eigen::Vector3d box_min = Eigen::Vector3d::Zero();   ///< axis-aligned box in the camera frame
+  Eigen::Vector3d box_max = Eigen::Vector3d::Zero();
+  /// Unit normal facing the camera for planes (least squares); zero for objects.
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< 2D bounding box, inclusive, pixels
+};
+
+struct Segmentation {
+  LabelImage labels;            ///< RGB grid, 0 = none
+  std::vector<Region> regions;  ///< sorted by id
+  std::optional<Eigen::Vector3d> gravity;  ///< unit, camera frame, from the depth stage
+  std::string gravity_source;
+  /// The region with this id, or nullptr.
+  [[nodiscard]] const Region* find(std::uint16_t id) const;
+};
+
+struct SegmenterConfig {
+  DepthStageConfig depth;
+  /// Neighbouring pixels join one surface patch when their depths differ by less than
+  /// depth_abs + depth_rel * z^2 metres and their normals by less than smooth_angle_deg.
+  double depth_abs = 0.004;
+  double depth_rel = 0.012;
+  double smooth_angle_deg = 12.0;
+  /// ... and when the normals crease_baseline pixels further out on either side differ by less
+  /// than crease_angle_deg (a fold seen on a wider baseline).
+  double crease_angle_deg = 25.0;
+  int crease_baseline = 3;
+  /// Patches merge into one object when the boundary between them is convex (LCCP criterion on
+  /// the patches' mean normals and the boundary's sides), or nearly flat (angle below this).
+  double flat_angle_deg = 10.0;
+  /// Tolerance of the convexity test: concavities shallower than this count as convex, degrees.
+  double concave_tolerance_deg = 8.0;
+  /// Minimum share of a patch boundary that must be depth-continuous for a merge.
+  double min_contact = 0.5;
+  /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent
+  /// exceeds plane_extent metres or it holds plane_share of the valid pixels.
+  double plane_rms = 0.006;
+  double plane_extent = 0.45;
+  double plane_share = 0.12;
+  /// Pixels within this distance (metres, + 2 sigma_z) of the dominant plane and with a normal
+  /// within plane_angle_deg of it belong to it before any patch is grown.
+  double plane_distance = 0.008;
+  double plane_angle_deg = 20.0;
+  std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
+  std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
+};
+
+/// The segmentation stage. segment() is const and keeps no state: share one instance freely.
+class Segmenter {
+ public:
+  Segmenter(const Calibration& calibration, SegmenterConfig config = {});
+
+  /// Segments a frame (its registered depth and RGB). Throws InputError when it has no depth.
+  [[nodiscard]] Segmentation segment(const Frame& frame) const;
+  /// Segments the output of the depth stage.
+  [[nodiscard]] Segmentation segment(const DepthStageResult& depth, const RgbImage& rgb) const;
+
+  /// Re-segments after a change. `changed` is 1 where the scene changed (RGB grid). Regions of
+  /// `previous` that do not touch the change keep their pixels and ids; the rest of the frame is
+  /// segmented again and its regions get the id of the previous region they overlap most (IoU >=
+  /// 0.5, when that id is free) or fresh ids above every id used so far.
+  [[nodiscard]] Segmentation segment_incremental(const Frame& frame, const Segmentation& previous,
+                                                 const MaskImage& changed) const;
+
+  [[nodiscard]] const DepthStage& depth_stage() const noexcept { return depth_; }
+  [[nodiscard]] const SegmenterConfig& config() const noexcept { return config_; }
+
+ private:
+  Calibration calib_;
+  SegmenterConfig config_;
+  DepthStage depth_;
+};
+
+/// Region statistics (pixels, centroid, boxes) for a label image over an organised cloud; kinds
+/// default to kObject. Ids are the label values.
+[[nodiscard]] std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& cloud);
+
+}  // namespace unstack

@@ -1,0 +1,186 @@
+// unstack eval-segment SOURCE: scores the segmenter and PCL's pipelines against the instance
+// labels of a labelled recording (OSD convention, unstack/segment/evaluation.hpp), per category
+// and overall, with the time each method took. docs/SEGMENTATION.md describes the figures.
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "cli/command.hpp"
+#include "cli/common.hpp"
+#include "unstack/core/error.hpp"
+#include "unstack/segment/evaluation.hpp"
+#include "unstack/segment/pcl_baselines.hpp"
+#include "unstack/segment/segmentation.hpp"
+
+namespace unstack::cli {
+namespace {
+
+struct EvalOptions {
+  SourceOptions source;
+  std::vector<std::size_t> frames;
+  bool pcl = true;
+  std::string json;
+  std::string filter = "joint-bilateral";
+  std::vector<std::string> set;  ///< NAME=VALUE overrides of SegmenterConfig
+};
+
+/// Applies "name=value" to the numeric SegmenterConfig fields (for parameter studies).
+void apply_setting(SegmenterConfig& c, const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) throw std::invalid_argument("--set expects NAME=VALUE: " + kv);
+  const std::string k = kv.substr(0, eq);
+  const double v = std::stod(kv.substr(eq + 1));
+  std::map<std::string, double*> d = {
+      {"depth_abs", &c.depth_abs}, {"depth_rel", &c.depth_rel},
+      {"smooth_angle_deg", &c.smooth_angle_deg}, {"crease_angle_deg", &c.crease_angle_deg},
+      {"flat_angle_deg", &c.flat_angle_deg}, {"concave_tolerance_deg", &c.concave_tolerance_deg},
+      {"min_contact", &c.min_contact}, {"plane_distance", &c.plane_distance},
+      {"plane_angle_deg", &c.plane_angle_deg}, {"sigma_colour", &c.depth.sigma_colour}};
+  if (auto it = d.find(k); it != d.end()) {
+    *it->second = v;
+  } else if (k == "crease_baseline") {
+    c.crease_baseline = static_cast<int>(v);
+  } else if (k == "radius") {
+    c.depth.radius = static_cast<int>(v);
+  } else if (k == "normal_radius") {
+    c.depth.normal_radius = static_cast<int>(v);
+  } else if (k == "min_region_pixels") {
+    c.min_region_pixels = static_cast<std::size_t>(v);
+  } else if (k == "min_patch_pixels") {
+    c.min_patch_pixels = static_cast<std::size_t>(v);
+  } else {
+    throw std::invalid_argument("--set: unknown parameter '" + k + "'");
+  }
+}
+
+/// The scene number of an OSD file (learn17.pcd -> 17), else the frame index.
+int scene_number(const Frame& f) {
+  const std::string stem = std::filesystem::path(f.origin().file).stem().string();
+  std::size_t i = stem.size();
+  while (i > 0 && std::isdigit(static_cast<unsigned char>(stem[i - 1]))) --i;
+  if (i < stem.size()) return std::stoi(stem.substr(i));
+  return static_cast<int>(f.origin().index);
+}
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+int run_eval(const EvalOptions& o) {
+  auto rec = open_source(o.source);
+  if (!rec->info().has_labels) {
+    throw InputError(rec->info().location, "the recording has no instance labels to score against");
+  }
+  SegmenterConfig config;
+  config.depth.filter = parse_depth_filter(o.filter);
+  for (const std::string& kv : o.set) apply_setting(config, kv);
+  const Segmenter segmenter(rec->info().calibration, config);
+  const DepthStage raw_stage(rec->info().calibration, DepthStageConfig{DepthFilter::kNone});
+  std::vector<std::string> methods = {"unstack"};
+  if (o.pcl) {
+    methods.emplace_back("pcl-planes-occ");
+    methods.emplace_back("pcl-supervoxel-lccp");
+  }
+  // scores[method][category] and the time per method.
+  std::map<std::string, std::map<std::string, std::vector<ObjectScore>>> scores;
+  std::map<std::string, double> time_ms;
+  nlohmann::json per_frame = nlohmann::json::array();
+  std::vector<std::size_t> frames = o.frames;
+  if (frames.empty()) {
+    for (std::size_t i = 0; i < rec->size(); ++i) frames.push_back(i);
+  }
+  install_interrupt_handlers();
+  Progress progress("eval-segment", frames.size());
+  std::size_t done = 0;
+  for (std::size_t idx : frames) {
+    if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
+    progress.update(done++);
+    rec->seek(idx);
+    const auto f = rec->next();
+    if (!f || !f->labels()) continue;
+    const int scene = scene_number(*f);
+    const std::string cat = osd_learn_category(scene);
+    const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
+    nlohmann::json jf;
+    jf["scene"] = scene;
+    jf["category"] = cat;
+    for (const std::string& m : methods) {
+      const double t0 = now_ms();
+      LabelImage labels;
+      if (m == "unstack") {
+        labels = segmenter.segment(*f).labels;
+      } else {
+        // The peers get the raw registered depth as an organised cloud, as PCL users would.
+        const DepthStageResult raw = raw_stage.process(*f);
+        labels = m == "pcl-planes-occ" ? pcl_planes_connected_components(raw.cloud, rgb)
+                                       : pcl_supervoxel_lccp(raw.cloud, rgb);
+      }
+      const double dt = now_ms() - t0;
+      time_ms[m] += dt;
+      const auto s = score_osd_objects(*f->labels(), labels);
+      auto& all = scores[m][cat];
+      all.insert(all.end(), s.begin(), s.end());
+      auto& overall = scores[m]["overall"];
+      overall.insert(overall.end(), s.begin(), s.end());
+      const ScoreSummary sum = summarise(s);
+      jf[m] = {{"mean_iou", sum.mean_iou}, {"objects", sum.objects}, {"iou50", sum.iou50},
+               {"over", sum.over}, {"under", sum.under}, {"ms", dt}};
+    }
+    per_frame.push_back(jf);
+  }
+  progress.finish();
+  nlohmann::json j;
+  j["source"] = rec->info().location;
+  j["frames"] = per_frame.size();
+  j["depth_filter"] = o.filter;
+  std::printf("%-20s %-10s %7s %8s %7s %7s %7s %7s %9s\n", "method", "category", "objects",
+              "meanIoU", "IoU>=.5", "IoU>=.8", "over", "under", "ms/frame");
+  for (const std::string& m : methods) {
+    for (const std::string cat : {"boxes", "stacked", "occluded", "cylinders", "other", "overall"}) {
+      const auto it = scores[m].find(cat);
+      if (it == scores[m].end()) continue;
+      const ScoreSummary s = summarise(it->second);
+      const double ms = per_frame.empty() ? 0.0 : time_ms[m] / static_cast<double>(per_frame.size());
+      std::printf("%-20s %-10s %7zu %8.3f %7.3f %7.3f %7.3f %7.3f %9.1f\n", m.c_str(), cat.c_str(),
+                  s.objects, s.mean_iou, s.iou50, s.iou80, s.over, s.under,
+                  cat == "overall" ? ms : 0.0);
+      j["summary"][m][cat] = {{"objects", s.objects}, {"mean_iou", s.mean_iou}, {"iou50", s.iou50},
+                              {"iou80", s.iou80},     {"over", s.over},         {"under", s.under}};
+    }
+    j["summary"][m]["ms_per_frame"] =
+        per_frame.empty() ? 0.0 : time_ms[m] / static_cast<double>(per_frame.size());
+  }
+  j["per_frame"] = per_frame;
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    if (!out) throw InputError(o.json, "cannot write");
+    out << j.dump(2) << "\n";
+  }
+  return 0;
+}
+
+// Registered by hand: the command's name has a hyphen, which UNSTACK_COMMAND cannot spell.
+const bool eval_segment_registered = register_command(
+    {"eval-segment", "Score segmentation (ours and PCL's) against instance labels",
+                [](CLI::App& app) {
+                  auto o = std::make_shared<EvalOptions>();
+                  add_source_options(app, o->source);
+                  app.add_option("--frames", o->frames, "Frame indices to score (default: all)");
+                  app.add_flag("--pcl,!--no-pcl", o->pcl, "Also run PCL's pipelines (default on)");
+                  app.add_option("--json", o->json, "Write the figures as JSON to this file");
+                  app.add_option("--depth-filter", o->filter,
+                                 "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+                  app.add_option("--set", o->set,
+                                 "NAME=VALUE segmenter parameter override (repeatable)");
+                  return [o] { return run_eval(*o); };
+                }});
+
+}  // namespace
+}  // namespace unstack::cli

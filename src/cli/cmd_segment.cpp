@@ -1,0 +1,68 @@
+// unstack segment SOURCE --out DIR: per frame N (six digits from 0) N.labels.png (16-bit region
+// ids on the RGB grid, 0 = none), N.overlay.png (regions tinted over the RGB image, boundaries
+// white) and N.json (regions: id, kind, pixels, centroid and 3D box in the RGB camera frame).
+// Format: docs/SEGMENTATION.md.
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/command.hpp"
+#include "cli/common.hpp"
+#include "unstack/core/error.hpp"
+#include "unstack/segment/segmentation.hpp"
+#include "unstack/segment/segmentation_io.hpp"
+
+namespace unstack::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SegmentOptions {
+  SourceOptions source;
+  std::string out;
+  std::string filter = "joint-bilateral";
+  std::size_t max_frames = 0;
+};
+
+int run_segment(const SegmentOptions& o) {
+  auto rec = open_source(o.source);
+  fs::create_directories(o.out);
+  SegmenterConfig config;
+  config.depth.filter = parse_depth_filter(o.filter);
+  const Segmenter segmenter(rec->info().calibration, config);
+  install_interrupt_handlers();
+  const std::size_t total = o.max_frames ? std::min(o.max_frames, rec->size()) : rec->size();
+  Progress progress("segment", total);
+  std::size_t n = 0;
+  while (n < total) {
+    if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
+    progress.update(n);
+    std::optional<Frame> f;
+    try {
+      f = rec->next();
+    } catch (const FrameError& e) {
+      std::fprintf(stderr, "skipping corrupt frame: %s\n", e.what());
+      ++n;  // keep N = frame index in the recording
+      continue;
+    }
+    if (!f) break;
+    write_segmentation(o.out, n, *f, segmenter.segment(*f));
+    ++n;
+  }
+  progress.finish();
+  return 0;
+}
+
+}  // namespace
+
+UNSTACK_COMMAND(segment, "Segment frames into planes and objects (labels, overlay, JSON)",
+                [](CLI::App& app) {
+                  auto o = std::make_shared<SegmentOptions>();
+                  add_source_options(app, o->source);
+                  app.add_option("--out", o->out, "Output folder")->required();
+                  app.add_option("--depth-filter", o->filter,
+                                 "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+                  app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
+                  return [o] { return run_segment(*o); };
+                });
+
+}  // namespace unstack::cli

@@ -1,0 +1,500 @@
+// The segmenter: dominant plane, smooth surface patches (union-find over depth- and
+// normal-continuous neighbours), then patch merging across convex boundaries (the LCCP criterion
+// at patch level) with a group-level check that no concave boundary ends up inside one object.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "unstack/core/error.hpp"
+#include "unstack/segment/segmentation.hpp"
+
+namespace unstack {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
+  std::uint32_t find(std::uint32_t a) {
+    while (parent_[a] != a) {
+      parent_[a] = parent_[parent_[a]];
+      a = parent_[a];
+    }
+    return a;
+  }
+  bool unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return false;
+    if (a < b) std::swap(a, b);
+    parent_[a] = b;
+    return true;
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+};
+
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+struct PatchStats {
+  std::size_t pixels = 0;
+  Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_n = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_pp = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+  [[nodiscard]] Eigen::Vector3d centroid() const { return sum_p / static_cast<double>(pixels); }
+  [[nodiscard]] Eigen::Vector3d normal() const {
+    const double n = sum_n.norm();
+    return n > 0 ? Eigen::Vector3d(sum_n / n) : Eigen::Vector3d::Zero();
+  }
+};
+
+struct Edge {
+  std::size_t pairs = 0;       ///< neighbouring pixel pairs across the boundary
+  std::size_t continuous = 0;  ///< of which depth-continuous
+};
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+}  // namespace
+
+const Region* Segmentation::find(std::uint16_t id) const {
+  const auto it = std::lower_bound(regions.begin(), regions.end(), id,
+                                   [](const Region& r, std::uint16_t v) { return r.id < v; });
+  return it != regions.end() && it->id == id ? &*it : nullptr;
+}
+
+std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& cloud) {
+  std::unordered_map<std::uint16_t, std::size_t> index;
+  std::vector<Region> out;
+  std::vector<Eigen::Vector3d> sums;
+  std::vector<std::size_t> n3d;
+  for (int y = 0; y < labels.height(); ++y) {
+    const std::uint16_t* row = labels.row(y);
+    for (int x = 0; x < labels.width(); ++x) {
+      const std::uint16_t l = row[x];
+      if (l == 0) continue;
+      auto [it, fresh] = index.try_emplace(l, out.size());
+      if (fresh) {
+        Region r;
+        r.id = l;
+        r.x0 = r.x1 = x;
+        r.y0 = r.y1 = y;
+        r.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+        r.box_max = -r.box_min;
+        out.push_back(r);
+        sums.emplace_back(Eigen::Vector3d::Zero());
+        n3d.push_back(0);
+      }
+      Region& r = out[it->second];
+      ++r.pixels;
+      r.x0 = std::min(r.x0, x);
+      r.x1 = std::max(r.x1, x);
+      r.y0 = std::min(r.y0, y);
+      r.y1 = std::max(r.y1, y);
+      const Point3f& p = cloud.at(x, y);
+      if (p.valid()) {
+        const Eigen::Vector3d v(p.x, p.y, p.z);
+        sums[it->second] += v;
+        ++n3d[it->second];
+        r.box_min = r.box_min.cwiseMin(v);
+        r.box_max = r.box_max.cwiseMax(v);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (n3d[i] > 0) {
+      out[i].centroid = sums[i] / static_cast<double>(n3d[i]);
+    } else {
+      out[i].box_min = out[i].box_max = Eigen::Vector3d::Zero();
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Region& a, const Region& b) { return a.id < b.id; });
+  return out;
+}
+
+Segmenter::Segmenter(const Calibration& calibration, SegmenterConfig config)
+    : calib_(calibration), config_(config), depth_(calibration, config.depth) {}
+
+Segmentation Segmenter::segment(const Frame& frame) const {
+  const DepthStageResult d = depth_.process(frame);
+  return segment(d, frame.rgb() ? *frame.rgb() : RgbImage{});
+}
+
+Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb*/) const {
+  const SegmenterConfig& c = config_;
+  const int w = d.cloud.width(), h = d.cloud.height();
+  const std::size_t n = d.cloud.size();
+  const Point3f* P = d.cloud.data();
+  const Point3f* N = d.normals.empty() ? nullptr : d.normals.data();
+  auto at = [w](int x, int y) {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+  };
+  auto depth_ok = [&](const Point3f& a, const Point3f& b) {
+    const double z = std::min(a.z, b.z);
+    return std::abs(a.z - b.z) < c.depth_abs + c.depth_rel * z * z;
+  };
+  auto normal_dot = [&](std::size_t i, std::size_t j) {
+    const Point3f& a = N[i];
+    const Point3f& b = N[j];
+    return static_cast<double>(a.x * b.x + a.y * b.y + a.z * b.z);
+  };
+  auto has_normal = [&](std::size_t i) { return N != nullptr && N[i].valid(); };
+
+  // 1. The dominant plane: pixels on it (distance and normal) in large connected pieces.
+  std::vector<std::uint8_t> on_plane(n, 0);
+  std::optional<PlaneFit> plane;
+  if (N) plane = dominant_plane(d.cloud, d.normals);
+  if (plane) {
+    const double cos_max = std::cos(c.plane_angle_deg * kPi / 180.0);
+    const Eigen::Vector3d pn = plane->normal;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!P[i].valid() || !has_normal(i)) continue;
+      const double dist = pn.x() * P[i].x + pn.y() * P[i].y + pn.z() * P[i].z + plane->offset;
+      const double dot = pn.x() * N[i].x + pn.y() * N[i].y + pn.z() * N[i].z;
+      if (std::abs(dist) < c.plane_distance + 2.0 * kinect_sigma_z(P[i].z) && dot > cos_max) {
+        on_plane[i] = 1;
+      }
+    }
+  }
+
+  // 2. Smooth patches over the remaining pixels.
+  const double cos_smooth = std::cos(c.smooth_angle_deg * kPi / 180.0);
+  const double cos_crease = std::cos(c.crease_angle_deg * kPi / 180.0);
+  const int B = c.crease_baseline;
+  UnionFind uf(n);
+  std::vector<std::uint8_t> usable(n, 0);
+  for (std::size_t i = 0; i < n; ++i) usable[i] = P[i].valid() && has_normal(i) ? 1 : 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = at(x, y);
+      if (!usable[i]) continue;
+      // `step` is the pixel offset of the neighbour j; a crease is looked for on a wider
+      // baseline (crease_baseline pixels either side) because the normals turn gradually across
+      // a fold and adjacent pixels alone would let a patch leak round it.
+      auto try_join = [&](std::size_t j, std::ptrdiff_t step, bool wide_ok) {
+        if (!usable[j] || on_plane[i] != on_plane[j]) return;
+        if (!depth_ok(P[i], P[j])) return;
+        if (!on_plane[i]) {
+          if (normal_dot(i, j) < cos_smooth) return;
+          if (wide_ok) {
+            const auto a = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(i) - step * B);
+            const auto b = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(j) + step * B);
+            if (usable[a] && usable[b] && normal_dot(a, b) < cos_crease) return;
+          }
+        }
+        uf.unite(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+      };
+      if (x + 1 < w) try_join(i + 1, 1, x - B >= 0 && x + 1 + B < w);
+      if (y + 1 < h) {
+        try_join(i + static_cast<std::size_t>(w), w, y - B >= 0 && y + 1 + B < h);
+      }
+    }
+  }
+  // Compact patch ids and statistics.
+  std::vector<std::uint32_t> patch(n, kNone);
+  std::vector<std::uint32_t> root_to_patch(n, kNone);
+  std::vector<PatchStats> stats;
+  std::vector<std::uint8_t> patch_plane;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i]) continue;
+    const std::uint32_t r = uf.find(static_cast<std::uint32_t>(i));
+    if (root_to_patch[r] == kNone) {
+      root_to_patch[r] = static_cast<std::uint32_t>(stats.size());
+      stats.emplace_back();
+      patch_plane.push_back(on_plane[i]);
+    }
+    const std::uint32_t p = root_to_patch[r];
+    patch[i] = p;
+    PatchStats& s = stats[p];
+    const Eigen::Vector3d v(P[i].x, P[i].y, P[i].z);
+    ++s.pixels;
+    s.sum_p += v;
+    s.sum_n += Eigen::Vector3d(N[i].x, N[i].y, N[i].z);
+    s.sum_pp += v * v.transpose();
+    s.lo = s.lo.cwiseMin(v);
+    s.hi = s.hi.cwiseMax(v);
+  }
+  const std::size_t np = stats.size();
+
+  // 3. The patch adjacency graph.
+  std::unordered_map<std::uint64_t, Edge> edges;
+  edges.reserve(np * 4);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = at(x, y);
+      if (patch[i] == kNone) continue;
+      auto visit = [&](std::size_t j) {
+        if (patch[j] == kNone || patch[j] == patch[i]) return;
+        Edge& e = edges[edge_key(patch[i], patch[j])];
+        ++e.pairs;
+        if (depth_ok(P[i], P[j])) ++e.continuous;
+      };
+      if (x + 1 < w) visit(i + 1);
+      if (y + 1 < h) visit(i + static_cast<std::size_t>(w));
+    }
+  }
+
+  // 4. Merge patches into objects. Each edge is classified once: mergeable (convex or flat and
+  //    depth-continuous), concave (never inside one object), or neither.
+  const double cos_flat = std::cos(c.flat_angle_deg * kPi / 180.0);
+  const double concave_tol = std::sin(c.concave_tolerance_deg * kPi / 180.0);
+  struct Candidate {
+    std::uint32_t a, b;
+    double strength;
+  };
+  std::vector<Candidate> merges;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> concave;
+  for (const auto& [key, e] : edges) {
+    const auto a = static_cast<std::uint32_t>(key >> 32);
+    const auto b = static_cast<std::uint32_t>(key & 0xffffffffu);
+    if (patch_plane[a] || patch_plane[b]) continue;
+    const PatchStats& sa = stats[a];
+    const PatchStats& sb = stats[b];
+    const bool tiny = sa.pixels < c.min_patch_pixels || sb.pixels < c.min_patch_pixels;
+    const double contact = static_cast<double>(e.continuous) / static_cast<double>(e.pairs);
+    const Eigen::Vector3d na = sa.normal(), nb = sb.normal();
+    const Eigen::Vector3d dcen = sa.centroid() - sb.centroid();
+    const double dn = dcen.norm();
+    const double convexity = dn > 1e-9 ? (na - nb).dot(dcen / dn) : 0.0;
+    const bool flat = na.dot(nb) > cos_flat;
+    const bool is_concave = !flat && convexity < -concave_tol;
+    if (is_concave && !tiny) concave.emplace_back(a, b);
+    if (e.continuous < 2 || contact < c.min_contact) continue;
+    if (tiny || flat || !is_concave) {
+      // Tiny patches (crease bands, noise) attach first, then strong contacts.
+      const double strength = (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous);
+      merges.push_back({a, b, strength});
+    }
+  }
+  std::sort(merges.begin(), merges.end(),
+            [](const Candidate& x, const Candidate& y) { return x.strength > y.strength; });
+  // Groups with their member patches; a merge is refused when a concave edge would join them.
+  UnionFind groups(np);
+  std::vector<std::vector<std::uint32_t>> concave_of(np);
+  for (const auto& [a, b] : concave) {
+    concave_of[a].push_back(b);
+    concave_of[b].push_back(a);
+  }
+  std::vector<std::vector<std::uint32_t>> members(np);
+  for (std::uint32_t p = 0; p < np; ++p) members[p] = {p};
+  for (const Candidate& m : merges) {
+    std::uint32_t ga = groups.find(m.a), gb = groups.find(m.b);
+    if (ga == gb) continue;
+    const bool tiny = stats[m.a].pixels < c.min_patch_pixels ||
+                      stats[m.b].pixels < c.min_patch_pixels;
+    if (!tiny) {
+      bool conflict = false;
+      const auto& small = members[ga].size() < members[gb].size() ? members[ga] : members[gb];
+      const std::uint32_t other = members[ga].size() < members[gb].size() ? gb : ga;
+      for (std::uint32_t p : small) {
+        for (std::uint32_t q : concave_of[p]) {
+          if (groups.find(q) == other) {
+            conflict = true;
+            break;
+          }
+        }
+        if (conflict) break;
+      }
+      if (conflict) continue;
+    }
+    groups.unite(ga, gb);
+    const std::uint32_t g = groups.find(ga);
+    const std::uint32_t o = g == ga ? gb : ga;
+    members[g].insert(members[g].end(), members[o].begin(), members[o].end());
+    members[o].clear();
+    members[o].shrink_to_fit();
+  }
+
+  // 5. Groups to regions: size, plane classification, small groups dropped.
+  std::size_t valid_pixels = 0;
+  for (std::size_t i = 0; i < n; ++i) valid_pixels += usable[i];
+  std::vector<PatchStats> gstats(np);
+  std::vector<std::uint8_t> gplane(np, 0);
+  for (std::uint32_t p = 0; p < np; ++p) {
+    const std::uint32_t g = groups.find(p);
+    PatchStats& s = gstats[g];
+    s.pixels += stats[p].pixels;
+    s.sum_p += stats[p].sum_p;
+    s.sum_n += stats[p].sum_n;
+    s.sum_pp += stats[p].sum_pp;
+    s.lo = s.lo.cwiseMin(stats[p].lo);
+    s.hi = s.hi.cwiseMax(stats[p].hi);
+    if (patch_plane[p]) gplane[g] = 1;
+  }
+  struct Out {
+    std::uint32_t group;
+    bool plane;
+    std::size_t pixels;
+    Eigen::Vector3d normal;
+  };
+  std::vector<Out> outs;
+  for (std::uint32_t g = 0; g < np; ++g) {
+    const PatchStats& s = gstats[g];
+    if (s.pixels == 0) continue;
+    bool is_plane = gplane[g] != 0;
+    Eigen::Vector3d normal = s.normal();
+    if (is_plane && s.pixels < 4 * c.min_region_pixels) continue;  // stray plane bits
+    if (!is_plane && s.pixels >= c.min_region_pixels) {
+      // A large planar group (a wall, another table) is a plane too.
+      const Eigen::Vector3d mean = s.centroid();
+      const Eigen::Matrix3d cov =
+          s.sum_pp / static_cast<double>(s.pixels) - mean * mean.transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+      const double rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+      const double extent = (s.hi - s.lo).norm();
+      const bool big = extent > c.plane_extent ||
+                       static_cast<double>(s.pixels) > c.plane_share * static_cast<double>(valid_pixels);
+      if (big && rms < c.plane_rms + 2.0 * kinect_sigma_z(mean.z())) {
+        is_plane = true;
+        normal = es.eigenvectors().col(0);
+        if (normal.dot(mean) > 0) normal = -normal;
+      }
+    }
+    if (s.pixels < c.min_region_pixels && !is_plane) continue;
+    outs.push_back({g, is_plane, s.pixels, normal});
+  }
+  std::sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) {
+    if (a.plane != b.plane) return a.plane;
+    return a.pixels > b.pixels;
+  });
+  std::vector<std::uint16_t> group_label(np, 0);
+  const std::size_t max_regions = 65535;
+  for (std::size_t k = 0; k < outs.size() && k < max_regions; ++k) {
+    group_label[outs[k].group] = static_cast<std::uint16_t>(k + 1);
+  }
+  std::vector<std::uint16_t> labels(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (patch[i] != kNone) labels[i] = group_label[groups.find(patch[i])];
+  }
+  // 6. Valid pixels left without a label (no normal, dropped bits) take a depth-continuous
+  //    neighbour's label: two passes of growth, so borders are complete but nothing spreads far.
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<std::uint16_t> next = labels;
+    for (int y = 1; y + 1 < h; ++y) {
+      for (int x = 1; x + 1 < w; ++x) {
+        const std::size_t i = at(x, y);
+        if (labels[i] != 0 || !P[i].valid()) continue;
+        for (std::size_t j : {i - 1, i + 1, i - static_cast<std::size_t>(w),
+                              i + static_cast<std::size_t>(w)}) {
+          if (labels[j] != 0 && depth_ok(P[i], P[j])) {
+            next[i] = labels[j];
+            break;
+          }
+        }
+      }
+    }
+    labels.swap(next);
+  }
+
+  Segmentation seg;
+  seg.labels = LabelImage(w, h, std::move(labels));
+  seg.regions = describe_regions(seg.labels, d.cloud);
+  for (Region& r : seg.regions) {
+    const Out& o = outs[r.id - 1u];
+    r.kind = o.plane ? RegionKind::kPlane : RegionKind::kObject;
+    if (o.plane) r.normal = o.normal;
+  }
+  seg.gravity = d.gravity;
+  seg.gravity_source = d.gravity_source;
+  return seg;
+}
+
+}  // namespace unstack
+
+namespace unstack {
+
+Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentation& previous,
+                                            const MaskImage& changed) const {
+  Segmentation fresh = segment(frame);
+  const int w = fresh.labels.width(), h = fresh.labels.height();
+  if (previous.labels.width() != w || previous.labels.height() != h ||
+      changed.width() != w || changed.height() != h) {
+    return fresh;  // a different grid: nothing can be kept
+  }
+  const std::size_t n = fresh.labels.size();
+  const std::uint16_t* prev = previous.labels.data();
+  const std::uint16_t* now = fresh.labels.data();
+  const std::uint8_t* ch = changed.data();
+  std::uint16_t max_id = 0;
+  for (const Region& r : previous.regions) max_id = std::max(max_id, r.id);
+  // Previous regions touched by the change.
+  std::vector<std::uint8_t> touched(65536, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (ch[i] && prev[i]) touched[prev[i]] = 1;
+  }
+  std::vector<std::uint16_t> out(n, 0);
+  std::vector<std::uint8_t> used(65536, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (prev[i] && !touched[prev[i]]) {
+      out[i] = prev[i];
+      used[prev[i]] = 1;
+    }
+  }
+  // New regions (outside kept pixels): overlap with touched previous regions for id reuse.
+  std::unordered_map<std::uint32_t, std::size_t> inter;
+  std::vector<std::size_t> area_new(65536, 0), area_prev(65536, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (out[i]) continue;
+    if (now[i]) ++area_new[now[i]];
+    if (prev[i] && touched[prev[i]]) ++area_prev[prev[i]];
+    if (now[i] && prev[i] && touched[prev[i]]) ++inter[(std::uint32_t{now[i]} << 16) | prev[i]];
+  }
+  std::vector<std::uint16_t> remap(65536, 0);
+  std::vector<std::pair<double, std::uint32_t>> matches;
+  for (const auto& [key, k] : inter) {
+    const auto a = static_cast<std::uint16_t>(key >> 16), b = static_cast<std::uint16_t>(key & 0xffff);
+    const double iou =
+        static_cast<double>(k) / static_cast<double>(area_new[a] + area_prev[b] - k);
+    if (iou >= 0.5) matches.emplace_back(iou, key);
+  }
+  std::sort(matches.rbegin(), matches.rend());
+  for (const auto& [iou, key] : matches) {
+    const auto a = static_cast<std::uint16_t>(key >> 16), b = static_cast<std::uint16_t>(key & 0xffff);
+    if (remap[a] || used[b]) continue;
+    remap[a] = b;
+    used[b] = 1;
+  }
+  for (const Region& r : fresh.regions) {
+    if (remap[r.id] || area_new[r.id] == 0) continue;
+    if (max_id == 65535) break;
+    remap[r.id] = ++max_id;
+  }
+  std::vector<RegionKind> kind(65536, RegionKind::kObject);
+  std::vector<Eigen::Vector3d> normal(65536, Eigen::Vector3d::Zero());
+  for (const Region& r : previous.regions) {
+    kind[r.id] = r.kind;
+    normal[r.id] = r.normal;
+  }
+  for (const Region& r : fresh.regions) {
+    if (remap[r.id]) {
+      kind[remap[r.id]] = r.kind;
+      normal[remap[r.id]] = r.normal;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!out[i] && now[i]) out[i] = remap[now[i]];
+  }
+  Segmentation seg;
+  seg.labels = LabelImage(w, h, std::move(out));
+  const Cloud cloud = depth_to_cloud(depth_.process(frame).depth, calib_.rgb);
+  seg.regions = describe_regions(seg.labels, cloud);
+  for (Region& r : seg.regions) {
+    r.kind = kind[r.id];
+    r.normal = normal[r.id];
+  }
+  seg.gravity = fresh.gravity;
+  seg.gravity_source = fresh.gravity_source;
+  return seg;
+}
+
+}  // namespace unstack
