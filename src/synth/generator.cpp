@@ -636,8 +636,8 @@ class Builder {
   }
 
   void place_camera() {
-    const double dist = rng_.uniform(0.95, 1.55);
-    const double up = rng_.uniform(0.35, 0.75);
+    const double dist = rng_.uniform(0.7, 1.25);
+    const double up = rng_.uniform(0.45, 0.8);
     const double az = rng_.uniform(-0.35, 0.35);
     const Vector3d look(rng_.uniform(-0.08, 0.08), rng_.uniform(-0.05, 0.1), table_h_);
     const Vector3d pos = look + Vector3d(dist * std::sin(az), -dist * std::cos(az), up);

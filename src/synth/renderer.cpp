@@ -477,8 +477,9 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
   const std::size_t nd = static_cast<std::size_t>(kd.width * kd.height);
   std::vector<float> ideal(nd, 0.0f);
   std::vector<std::uint16_t> dlabel(nd, 0);
-  std::vector<float> cos_view(nd, 0.0f), signal(nd, 0.0f);
-  std::vector<std::uint8_t> shadow(nd, 0), shiny(nd, 0);
+  // Per pixel: the probability that the return is lost for a reason of the surface itself
+  // (grazing view, weak or absorbed signal, specular glare); 2 = in the projector's shadow.
+  std::vector<float> surface_drop(nd, 0.0f);
   const float pfx = static_cast<float>(kd.fx), pfy = static_cast<float>(kd.fy);
   const float pcx = static_cast<float>(kd.cx), pcy = static_cast<float>(kd.cy);
   for (int v = 0; v < kd.height; ++v) {
@@ -493,14 +494,23 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
       const Vector3f n = P.R * hit.n_local;
       ideal[i] = X.z();
       dlabel[i] = static_cast<std::uint16_t>(o.id);
-      cos_view[i] = std::abs(n.dot(d.normalized()));
+      const float c = std::abs(n.dot(d.normalized()));
       Vector3f to_proj = projector_D_ - X;
       const float dist_proj = to_proj.norm();
       to_proj /= dist_proj;
       const float cos_proj = n.dot(to_proj);
-      signal[i] = static_cast<float>(o.material.ir_reflectivity) * std::max(cos_proj, 0.0f) /
-                  (X.z() * X.z());
-      shiny[i] = o.material.shiny ? 1 : 0;
+      {
+        // Grazing incidence: the projected pattern is smeared beyond recognition.
+        float p = c < 0.12f ? 1.0f : (c < 0.3f ? (0.3f - c) / 0.18f * 0.7f : 0.0f);
+        // Weak return: far away or lit at a slant by the projector; dark (IR-absorbing) surfaces.
+        const float s = std::max(cos_proj, 0.0f) / (X.z() * X.z());
+        p = std::max(p, std::clamp((0.07f - s) / 0.05f, 0.0f, 1.0f));
+        const auto refl = static_cast<float>(o.material.ir_reflectivity);
+        p = std::max(p, std::clamp((0.35f - refl) / 0.3f, 0.0f, 1.0f) * 0.85f);
+        // Specular surfaces facing the sensor saturate.
+        if (o.material.shiny && c > 0.93f) p = std::max(p, 0.85f);
+        surface_drop[i] = p;
+      }
       if (opts_.shadows) {
         bool blocked = cos_proj <= 0.0f;
         if (!blocked) {
@@ -511,20 +521,33 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
             const Vector3f start = X + n * 0.0005f;
             const Vector3f dir = projector_D_ - start;
             Hit h;
+            // Half-spaces (room walls, floor) cannot come between the projector and a point in
+            // the room; solids further from the projector than the point cannot either.
             for (int k : proj_bins.at(pu, pv)) {
-              if (intersect(prims[static_cast<std::size_t>(k)], start, dir, 1e-5f, h) &&
-                  h.t < 1.0f) {
+              const Prim& B = prims[static_cast<std::size_t>(k)];
+              if (B.shape == Shape::kHalfSpace) continue;
+              if (proj_bins.near[static_cast<std::size_t>(k)] > Xp.z()) break;
+              if (intersect(B, start, dir, 1e-5f, h) && h.t < 1.0f) {
                 blocked = true;
                 break;
               }
             }
           }
         }
-        shadow[i] = blocked ? 1 : 0;
+        if (blocked) surface_drop[i] = 2.0f;
       }
     }
   }
 
+  // Axial noise is spatially correlated, as the Kinect's disparity comes from a correlation window:
+  // unit Gaussians on a lattice every kNoiseCell pixels, bilinearly interpolated and renormalised
+  // (divided by the weights' norm) so that every pixel's noise is exactly N(0, 1).
+  constexpr int kNoiseCell = 4;
+  const int gw = kd.width / kNoiseCell + 2, gh = kd.height / kNoiseCell + 2;
+  std::vector<float> lattice(static_cast<std::size_t>(gw * gh));
+  for (std::size_t k = 0; k < lattice.size(); ++k) {
+    lattice[k] = normal_from_hash(mix64(noise_seed ^ (0xD1B54A32D192ED03ull * (k + 1))));
+  }
   std::vector<std::uint16_t> raw(nd, 2047);
   // DisparityModel::to_raw without its per-call checks: the valid raw values are found once.
   const auto& model = calib_.disparity;
@@ -535,18 +558,11 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
     for (int u = 0; u < kd.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v * kd.width + u);
       const float z = ideal[i];
-      if (z <= 0.0f || shadow[i] != 0) continue;
-      const std::uint64_t h = mix64(noise_seed ^ (0xD1B54A32D192ED03ull * (i + 1)));
+      if (z <= 0.0f || surface_drop[i] > 1.5f) continue;
+      const std::uint64_t h = mix64(noise_seed ^ (0x9E3779B97F4A7C15ull * (i + 1)));
       if (opts_.dropouts) {
-        const double r = unit_from_hash(mix64(h ^ 0xA5A5A5A5ull));
-        // Grazing incidence: the projected pattern is smeared beyond recognition.
-        const float c = cos_view[i];
-        double p = c < 0.12f ? 1.0 : (c < 0.3f ? (0.3 - c) / 0.18 * 0.7 : 0.0);
-        // Weak return: dark surfaces, far away, or lit at a slant by the projector.
-        const double s = signal[i];
-        p = std::max(p, std::clamp((0.22 - s) / 0.18, 0.0, 1.0));
-        // Specular surfaces facing the sensor saturate.
-        if (shiny[i] != 0 && c > 0.93f) p = std::max(p, 0.85);
+        const double r = unit_from_hash(h);
+        double p = surface_drop[i];
         // Depth discontinuities: the correlation window straddles two surfaces.
         bool edge = false;
         const int nb[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
@@ -556,11 +572,22 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
           const float zn = ideal[static_cast<std::size_t>(y * kd.width + x)];
           if (zn <= 0.0f || std::abs(zn - z) > 0.03f * z) edge = true;
         }
-        if (edge) p = std::max(p, 0.45);
+        if (edge) p = std::max(p, 0.25);
         if (r < p) continue;
       }
       double zn = z;
-      if (opts_.depth_noise) zn += axial_sigma(z) * normal_from_hash(h);
+      if (opts_.depth_noise) {
+        const float gx = static_cast<float>(u) / kNoiseCell,
+                    gy = static_cast<float>(v) / kNoiseCell;
+        const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
+        const float fx = gx - static_cast<float>(ix), fy = gy - static_cast<float>(iy);
+        const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy,
+                    w11 = fx * fy;
+        const float* g = &lattice[static_cast<std::size_t>(iy * gw + ix)];
+        const float n = (w00 * g[0] + w10 * g[1] + w01 * g[gw] + w11 * g[gw + 1]) /
+                        std::sqrt(w00 * w00 + w10 * w10 + w01 * w01 + w11 * w11);
+        zn += axial_sigma(z) * n;
+      }
       if (zn <= 0.0) continue;
       const double rv = std::floor(mb - ma / zn + 0.5);
       if (rv >= 0.0 && rv < 2047.0 && valid_raw[static_cast<std::size_t>(rv)]) {

@@ -5,10 +5,12 @@
 // p_C = R_CD p_D + t_CD. The IR projector sits `projector_baseline` beside the IR camera on the
 // RGB camera's side (along the direction of the RGB camera's centre in D); a surface point the
 // projector cannot see gets no depth (shadow). Depth z (metres, along the IR optical axis) gets
-// axial Gaussian noise sigma_z = 0.0012 + 0.0019 (z - 0.4)^2 and is quantised by
-// DisparityModel::to_raw. Returns are dropped at grazing angles, on dark (low IR reflectivity) and
-// shiny surfaces, and at depth discontinuities. All randomness is a hash of (noise seed, pixel), so
-// a frame is a pure function of (scene, calibration, options, seed).
+// axial Gaussian noise sigma_z = 0.0012 + 0.0019 (z - 0.4)^2, spatially correlated over about
+// 4 pixels (the sensor's correlation window) but exactly N(0, sigma_z^2) at every pixel, and is
+// quantised to the nearest raw value of the DisparityModel (as DisparityModel::to_raw). Returns are
+// dropped at grazing angles, on dark (low IR reflectivity) and shiny surfaces, and at depth
+// discontinuities. All randomness is a hash of (noise seed, pixel), so a frame is a pure function
+// of (scene, calibration, options, seed).
 #pragma once
 
 #include <Eigen/Core>
