@@ -106,16 +106,19 @@ bool cylinder_interval(const Vector3f& o, const Vector3f& d, float r, float hh, 
 
 // First hit with t > tmin of a ray starting outside the solid; false when none.
 bool intersect(const Prim& P, const Vector3f& o_D, const Vector3f& d_D, float tmin, Hit& hit) {
+  if (P.shape == Shape::kHalfSpace) {  // only the height above the plane matters
+    const float oz = P.Rt.row(2).dot(o_D - P.p), dz = P.Rt.row(2).dot(d_D);
+    if (oz <= 0 || dz >= 0) return false;
+    hit.t = -oz / dz;
+    hit.n_local = Vector3f(0, 0, 1);
+    return hit.t > tmin;
+  }
   const Vector3f o = P.Rt * (o_D - P.p);
   const Vector3f d = P.Rt * d_D;
   Hit in, out;
   switch (P.shape) {
-    case Shape::kHalfSpace: {
-      if (o.z() <= 0 || d.z() >= 0) return false;
-      hit.t = -o.z() / d.z();
-      hit.n_local = Vector3f(0, 0, 1);
-      return hit.t > tmin;
-    }
+    case Shape::kHalfSpace:
+      return false;  // handled above
     case Shape::kBox:
       if (!box_interval(o, d, P.half, in, out) || in.t <= tmin) return false;
       hit = in;
@@ -292,22 +295,34 @@ float value_noise(std::uint32_t seed, float x, float y) {
 
 Vector3f rgbf(const Rgb8& c) { return Vector3f(c.r, c.g, c.b) * (1.0f / 255.0f); }
 
+// The artwork layout of one package face (metres), drawn from the face's texture seed.
+struct PackageLayout {
+  std::uint32_t seed = 0;
+  float band0 = 0, band_w = 0, lu = 0, lv = 0, lr = 0, lh = 0;
+  explicit PackageLayout(std::uint32_t s = 0) : seed(s) {
+    band0 = 0.02f + 0.08f * h01(hash3(s, 1, 0));
+    band_w = 0.008f + 0.03f * h01(hash3(s, 2, 0));
+    lu = 0.03f + 0.06f * h01(hash3(s, 3, 0));
+    lv = 0.03f + 0.1f * h01(hash3(s, 4, 0));
+    lr = 0.012f + 0.02f * h01(hash3(s, 5, 0));
+    lh = 0.006f + 0.008f * h01(hash3(s, 6, 0));
+  }
+};
+
 // Printed-package artwork on one face, (u, v) in metres from the face's corner.
-Vector3f package(const Material& m, std::uint32_t seed, float u, float v) {
+Vector3f package(const Material& m, const PackageLayout& L, float u, float v) {
+  const std::uint32_t seed = L.seed;
   Vector3f col = rgbf(m.base);
-  const float band0 = 0.02f + 0.08f * h01(hash3(seed, 1, 0));
-  const float band_w = 0.008f + 0.03f * h01(hash3(seed, 2, 0));
-  if (v > band0 && v < band0 + band_w) col = rgbf(m.accent);
+  if (v > L.band0 && v < L.band0 + L.band_w) col = rgbf(m.accent);
   // Diagonal stripes in one corner region.
   if (u < 0.05f && v > 0.1f && std::fmod(u + v, 0.012f) < 0.005f) col = rgbf(m.accent);
   // A round logo.
-  const float lu = 0.03f + 0.06f * h01(hash3(seed, 3, 0)),
-              lv = 0.03f + 0.1f * h01(hash3(seed, 4, 0));
-  const float lr = 0.012f + 0.02f * h01(hash3(seed, 5, 0));
-  const float dr = std::hypot(u - lu, v - lv);
-  if (dr < lr) col = dr < lr * 0.55f ? rgbf(m.base) * 0.5f + rgbf(m.ink) * 0.5f : rgbf(m.accent);
+  const float du = u - L.lu, dv = v - L.lv, r2 = du * du + dv * dv;
+  if (r2 < L.lr * L.lr) {
+    col = r2 < 0.3025f * L.lr * L.lr ? rgbf(m.base) * 0.5f + rgbf(m.ink) * 0.5f : rgbf(m.accent);
+  }
   // Text lines: words of glyph blocks, each glyph a random 3x5 bit pattern.
-  const float lh = 0.006f + 0.008f * h01(hash3(seed, 6, 0));
+  const float lh = L.lh;
   const float pitch = lh * 1.7f;
   const auto line = static_cast<std::int32_t>(std::floor(v / pitch));
   const float in_line = v - static_cast<float>(line) * pitch;
@@ -329,15 +344,22 @@ Vector3f package(const Material& m, std::uint32_t seed, float u, float v) {
   return col * (0.93f + 0.14f * n);
 }
 
-Vector3f texture(const Material& m, int face, float u, float v) {
+// `cache` holds the last package layout used: neighbouring pixels mostly share a face.
+Vector3f texture(const Material& m, int face, float u, float v, PackageLayout& cache) {
   const std::uint32_t seed = m.texture_seed ^ (static_cast<std::uint32_t>(face) * 0x9E3779B9u);
+  auto layout = [&]() -> const PackageLayout& {
+    if (cache.seed != seed) cache = PackageLayout(seed);
+    return cache;
+  };
   switch (m.pattern) {
     case 1:
-      return package(m, seed, u, v);
+      return package(m, layout(), u, v);
     case 2: {  // wood
       const float grain = value_noise(seed, u * 8.0f, v * 80.0f);
       const float ring = 0.5f + 0.5f * std::sin((v * 90.0f + grain * 6.0f));
-      return rgbf(m.base) * (0.75f + 0.3f * ring + 0.1f * value_noise(seed, u * 300.f, v * 300.f));
+      const float fine = h01(hash3(seed, static_cast<std::int32_t>(std::floor(u * 300.f)),
+                                   static_cast<std::int32_t>(std::floor(v * 300.f))));
+      return rgbf(m.base) * (0.75f + 0.3f * ring + 0.1f * fine);
     }
     case 3: {  // floor tiles with grout
       const float s = 0.3f;
@@ -349,7 +371,7 @@ Vector3f texture(const Material& m, int face, float u, float v) {
       return rgbf(m.base) * shade * (0.9f + 0.2f * value_noise(seed, u * 60.f, v * 60.f));
     }
     case 4: {  // can: metal rims, a printed label in the middle
-      if (face == 0) return package(m, seed, u, v);
+      if (face == 0) return package(m, layout(), u, v);
       return Vector3f(0.75f, 0.75f, 0.78f) *
              (0.9f + 0.1f * value_noise(seed, u * 200.f, v * 200.f));
     }
@@ -600,6 +622,7 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
   const std::size_t nc = static_cast<std::size_t>(kc.width * kc.height);
   std::vector<Rgb8> rgb(nc);
   std::vector<std::uint16_t> labels(nc, 0);
+  PackageLayout layout_cache(0xFFFFFFFFu);
   for (int v = 0; v < kc.height; ++v) {
     for (int u = 0; u < kc.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v * kc.width + u);
@@ -614,7 +637,7 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
         int face = 0;
         float su = 0, sv = 0;
         surface_coords(P, q, hit.n_local, face, su, sv);
-        const Vector3f albedo = texture(o.material, face, su, sv);
+        const Vector3f albedo = texture(o.material, face, su, sv, layout_cache);
         const Vector3f n = P.R * hit.n_local;
         const float lambert = std::max(n.dot(light_D), 0.0f);
         col = albedo * (0.38f + 0.62f * lambert);

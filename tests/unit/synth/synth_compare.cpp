@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -171,6 +172,11 @@ int main(int argc, char** argv) {
     } else {
       std::printf("| %d-%d | %.3f | %.3f |\n", 300 + 50 * b, 349 + 50 * b, a, c);
     }
+  }
+  if (const char* overlay = std::getenv("SYNTH_COMPARE_OVERLAY")) {
+    cv::Mat blend;
+    cv::addWeighted(syn_rgb, 0.5, syn_depth, 0.5, 0, blend);
+    cv::imwrite(overlay, blend);
   }
   cv::Mat top, bottom, all;
   cv::hconcat(syn_rgb, syn_depth, top);

@@ -151,6 +151,32 @@ TEST(Render, OpenContainerShowsItsInnerFloor) {
   EXPECT_EQ(f.ideal_depth.at(cu + 150, cv), 0.0f);
 }
 
+// The two cameras see the same geometry: a depth pixel's surface point, moved into the RGB camera
+// with R_CD, t_CD and projected with the RGB intrinsics, lands on a pixel labelled with the same
+// object (except near edges and where the RGB camera's view is occluded).
+TEST(Render, DepthAndRgbCamerasAgreeThroughTheCalibration) {
+  const Calibration cal = Calibration::nyu_default();
+  SynthRecording rec(parse_synth_spec("synth:0"));
+  const RenderedFrame f = rec.render(0);
+  std::size_t n = 0, same = 0;
+  for (int v = 0; v < 480; v += 3) {
+    for (int u = 0; u < 640; u += 3) {
+      const double z = f.ideal_depth.at(u, v);
+      if (z <= 0) continue;
+      const Vector3d p_D((u - cal.depth.cx) / cal.depth.fx * z,
+                         (v - cal.depth.cy) / cal.depth.fy * z, z);
+      const Vector3d p_C = cal.R_CD * p_D + cal.t_CD;
+      const int uc = static_cast<int>(std::lround(cal.rgb.fx * p_C.x() / p_C.z() + cal.rgb.cx));
+      const int vc = static_cast<int>(std::lround(cal.rgb.fy * p_C.y() / p_C.z() + cal.rgb.cy));
+      if (!f.labels.contains(uc, vc)) continue;
+      ++n;
+      same += f.labels.at(uc, vc) == f.depth_labels.at(u, v) ? 1 : 0;
+    }
+  }
+  ASSERT_GT(n, 10000u);
+  EXPECT_GT(static_cast<double>(same) / static_cast<double>(n), 0.97);
+}
+
 TEST(Render, SameSeedGivesTheSameBytes) {
   SynthRecording a(parse_synth_spec("synth:9:mixed"));
   SynthRecording b(parse_synth_spec("synth:9:mixed"));
