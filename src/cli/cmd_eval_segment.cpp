@@ -39,7 +39,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
       {"depth_abs", &c.depth_abs}, {"depth_rel", &c.depth_rel},
       {"smooth_angle_deg", &c.smooth_angle_deg}, {"crease_angle_deg", &c.crease_angle_deg},
       {"flat_angle_deg", &c.flat_angle_deg}, {"concave_tolerance_deg", &c.concave_tolerance_deg},
-      {"min_contact", &c.min_contact}, {"plane_distance", &c.plane_distance},
+      {"min_contact", &c.min_contact}, {"planar_rms", &c.planar_rms}, {"enclosed_share", &c.enclosed_share}, {"plane_distance", &c.plane_distance},
       {"plane_angle_deg", &c.plane_angle_deg}, {"sigma_colour", &c.depth.sigma_colour}};
   if (auto it = d.find(k); it != d.end()) {
     *it->second = v;

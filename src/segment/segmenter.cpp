@@ -41,6 +41,8 @@ class UnionFind {
 };
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+/// How far (pixels) across unlabelled pixels two patches still count as neighbours.
+constexpr int kGap = 4;
 
 struct PatchStats {
   std::size_t pixels = 0;
@@ -225,6 +227,33 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     s.hi = s.hi.cwiseMax(v);
   }
   const std::size_t np = stats.size();
+  // Noise leaves many tiny patches between the real surfaces; their pixels go to the nearest
+  // large patch by breadth-first growth over depth-continuous neighbours (never across a depth
+  // jump), so the large patches become neighbours and the merge step sees real boundaries. The
+  // statistics stay those of the core pixels.
+  {
+    std::vector<std::uint32_t> queue;
+    queue.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (patch[i] != kNone && stats[patch[i]].pixels < c.min_patch_pixels) patch[i] = kNone;
+      if (patch[i] != kNone) queue.push_back(static_cast<std::uint32_t>(i));
+    }
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const std::size_t i = queue[q];
+      const int x = static_cast<int>(i % static_cast<std::size_t>(w));
+      const int y = static_cast<int>(i / static_cast<std::size_t>(w));
+      auto grow = [&](std::size_t j) {
+        if (patch[j] != kNone || !P[j].valid() || on_plane[j] != on_plane[i]) return;
+        if (!depth_ok(P[i], P[j])) return;
+        patch[j] = patch[i];
+        queue.push_back(static_cast<std::uint32_t>(j));
+      };
+      if (x > 0) grow(i - 1);
+      if (x + 1 < w) grow(i + 1);
+      if (y > 0) grow(i - static_cast<std::size_t>(w));
+      if (y + 1 < h) grow(i + static_cast<std::size_t>(w));
+    }
+  }
 
   // 3. The patch adjacency graph.
   std::unordered_map<std::uint64_t, Edge> edges;
@@ -233,15 +262,34 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     for (int x = 0; x < w; ++x) {
       const std::size_t i = at(x, y);
       if (patch[i] == kNone) continue;
-      auto visit = [&](std::size_t j) {
-        if (patch[j] == kNone || patch[j] == patch[i]) return;
-        Edge& e = edges[edge_key(patch[i], patch[j])];
-        ++e.pairs;
-        if (depth_ok(P[i], P[j])) ++e.continuous;
+      // The nearest labelled pixel within kGap to the right and below: patches separated by a
+      // thin band without normals (a rim, a fold) are still neighbours.
+      auto visit = [&](std::size_t step, int room) {
+        for (int k = 1; k <= std::min(kGap, room); ++k) {
+          const std::size_t j = i + step * static_cast<std::size_t>(k);
+          if (patch[j] == kNone) continue;
+          if (patch[j] == patch[i]) return;
+          Edge& e = edges[edge_key(patch[i], patch[j])];
+          ++e.pairs;
+          const double z = std::min(P[i].z, P[j].z);
+          if (std::abs(P[i].z - P[j].z) < k * (c.depth_abs + c.depth_rel * z * z)) ++e.continuous;
+          return;
+        }
       };
-      if (x + 1 < w) visit(i + 1);
-      if (y + 1 < h) visit(i + static_cast<std::size_t>(w));
+      visit(1, w - 1 - x);
+      visit(static_cast<std::size_t>(w), h - 1 - y);
     }
+  }
+
+  std::vector<std::uint8_t> planar(np, 0);
+  for (std::uint32_t p = 0; p < np; ++p) {
+    const PatchStats& st = stats[p];
+    if (st.pixels < c.min_patch_pixels) continue;
+    const Eigen::Vector3d mean = st.centroid();
+    const Eigen::Matrix3d cov = st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const double rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+    planar[p] = rms < c.planar_rms + 1.5 * kinect_sigma_z(mean.z()) ? 1 : 0;
   }
 
   // 4. Merge patches into objects. Each edge is classified once: mergeable (convex or flat and
@@ -267,7 +315,9 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     const double dn = dcen.norm();
     const double convexity = dn > 1e-9 ? (na - nb).dot(dcen / dn) : 0.0;
     const bool flat = na.dot(nb) > cos_flat;
-    const bool is_concave = !flat && convexity < -concave_tol;
+    // A concave fold separates objects only when one side is planar (a box face, a table, a
+    // book); a concavity between two curved patches is the inside of one object (a bowl, a mug).
+    const bool is_concave = !flat && convexity < -concave_tol && (planar[a] || planar[b]);
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;
     if (tiny || flat || !is_concave) {
@@ -338,12 +388,17 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     Eigen::Vector3d normal;
   };
   std::vector<Out> outs;
+  std::size_t largest_plane = 0;
+  for (std::uint32_t g = 0; g < np; ++g) {
+    if (gplane[g]) largest_plane = std::max(largest_plane, gstats[g].pixels);
+  }
   for (std::uint32_t g = 0; g < np; ++g) {
     const PatchStats& s = gstats[g];
     if (s.pixels == 0) continue;
-    bool is_plane = gplane[g] != 0;
+    // A small piece of the dominant plane cut off from the table (the floor of a bowl, a flat
+    // lid level with the table) is an object surface, not a plane.
+    bool is_plane = gplane[g] != 0 && static_cast<double>(s.pixels) >= 0.05 * static_cast<double>(largest_plane);
     Eigen::Vector3d normal = s.normal();
-    if (is_plane && s.pixels < 4 * c.min_region_pixels) continue;  // stray plane bits
     if (!is_plane && s.pixels >= c.min_region_pixels) {
       // A large planar group (a wall, another table) is a plane too.
       const Eigen::Vector3d mean = s.centroid();
@@ -394,6 +449,58 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
       }
     }
     labels.swap(next);
+  }
+
+  // 7. An object region enclosed by another (at least enclosed_share of its boundary, depth
+  //    jumps and holes included, touches that one object) is part of it: the inside of a bowl
+  //    or a mug seen over its near rim.
+  std::vector<std::uint16_t> label_map(outs.size() + 1);
+  std::iota(label_map.begin(), label_map.end(), std::uint16_t{0});
+  {
+    std::unordered_map<std::uint32_t, std::size_t> border;  // (l << 16 | m) -> pairs
+    std::vector<std::size_t> total(outs.size() + 1, 0);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::uint16_t l = labels[at(x, y)];
+        auto count = [&](std::uint16_t a, std::uint16_t b) {
+          if (a == b) return;
+          if (a) {
+            ++total[a];
+            ++border[(std::uint32_t{a} << 16) | b];
+          }
+          if (b) {
+            ++total[b];
+            ++border[(std::uint32_t{b} << 16) | a];
+          }
+        };
+        if (x + 1 < w) count(l, labels[at(x + 1, y)]);
+        if (y + 1 < h) count(l, labels[at(x, y + 1)]);
+      }
+    }
+    // Smallest first, so a region enclosed in an enclosed region ends in the outermost one.
+    std::vector<std::uint16_t> order;
+    for (std::size_t k = 0; k < outs.size(); ++k) {
+      if (!outs[k].plane) order.push_back(static_cast<std::uint16_t>(k + 1));
+    }
+    std::sort(order.begin(), order.end(),
+              [&](std::uint16_t a, std::uint16_t b) { return outs[a - 1u].pixels < outs[b - 1u].pixels; });
+    for (std::uint16_t l : order) {
+      if (total[l] == 0) continue;
+      for (std::uint16_t m = 1; m <= outs.size(); ++m) {
+        const auto it = border.find((std::uint32_t{l} << 16) | m);
+        if (it == border.end() || outs[m - 1u].plane || outs[m - 1u].pixels <= outs[l - 1u].pixels) {
+          continue;
+        }
+        if (static_cast<double>(it->second) >= c.enclosed_share * static_cast<double>(total[l])) {
+          label_map[l] = m;
+          break;
+        }
+      }
+    }
+    for (auto& l : label_map) {
+      while (label_map[l] != l) l = label_map[l];
+    }
+    for (auto& l : labels) l = label_map[l];
   }
 
   Segmentation seg;

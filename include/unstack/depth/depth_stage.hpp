@@ -38,7 +38,7 @@ enum class DepthFilter : std::uint8_t {
 
 struct DepthStageConfig {
   DepthFilter filter = DepthFilter::kJointBilateral;
-  int radius = 4;               ///< filter window radius, pixels
+  int radius = 2;               ///< filter window radius, pixels
   double sigma_colour = 12.0;   ///< RGB range sigma (0..255 units) for the guided filters
   /// A hole is filled only when the valid depths around it (window radius) span less than
   /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an

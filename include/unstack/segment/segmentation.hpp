@@ -60,6 +60,9 @@ struct SegmenterConfig {
   double flat_angle_deg = 10.0;
   /// Tolerance of the convexity test: concavities shallower than this count as convex, degrees.
   double concave_tolerance_deg = 8.0;
+  /// A patch is planar when its plane-fit RMS is below planar_rms + 1.5 sigma_z (metres). Only
+  /// a concave boundary with a planar side separates two objects.
+  double planar_rms = 0.003;
   /// Minimum share of a patch boundary that must be depth-continuous for a merge.
   double min_contact = 0.5;
   /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent
@@ -71,6 +74,9 @@ struct SegmenterConfig {
   /// within plane_angle_deg of it belong to it before any patch is grown.
   double plane_distance = 0.008;
   double plane_angle_deg = 20.0;
+  /// An object region whose boundary touches one larger object region for at least this share
+  /// (depth jumps and holes included) is merged into it (the inside of a bowl).
+  double enclosed_share = 0.6;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
 };
