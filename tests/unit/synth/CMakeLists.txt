@@ -1,5 +1,5 @@
 unstack_add_gtest(test_synth SOURCES test_ground_truth.cpp test_scenes.cpp test_render.cpp
-                  LIBS unstack_synth)
+                  test_sift.cpp LIBS unstack_synth opencv_features2d opencv_calib3d opencv_imgproc)
 # Runs the `unstack` executable: build it first (the test target depends on it).
 unstack_add_gtest(test_synth_cli SOURCES test_cli.cpp
                   LIBS unstack_synth unstack_driver_fakenect nlohmann_json::nlohmann_json)
