@@ -5,6 +5,7 @@
 #include <opencv2/ximgproc.hpp>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -102,11 +103,16 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       cv::boxFilter(src, out, CV_32F, cv::Size(2 * r + 1, 2 * r + 1));
       break;
   }
-  // Local spread of the valid depths: a hole next to two surfaces is never bridged.
+  // Holes wider than the guided window: an unguided box estimate over fill_radius.
+  const int fr = std::max(config_.fill_radius, r);
+  cv::Mat wide;
+  cv::boxFilter(src, wide, CV_32F, cv::Size(2 * fr + 1, 2 * fr + 1));
+  // Local spread of the valid depths over the fill window: a hole next to two surfaces is
+  // never bridged.
   cv::Mat for_min = d.clone();
   for_min.setTo(1e6f, ~valid);
   cv::Mat dmax, dmin;
-  const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1));
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * fr + 1, 2 * fr + 1));
   cv::dilate(d, dmax, k);
   cv::erode(for_min, dmin, k);
 
@@ -117,6 +123,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   for (int y = 0; y < h; ++y) {
     const float* dr = d.ptr<float>(y);
     const auto* o = out.ptr<cv::Vec3f>(y);
+    const auto* wd = wide.ptr<cv::Vec3f>(y);
     const float* mx = dmax.ptr<float>(y);
     const float* mn = dmin.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
@@ -128,10 +135,15 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       if (z > 0.0f) {
         const auto lim = smooth_k * static_cast<float>(kinect_sigma_z(z));
         result[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
-      } else if (wsum >= min_support && est > 0.0f && mx[x] > 0.0f &&
-                 mx[x] - mn[x] < static_cast<float>(spread_limit(config_, est))) {
-        result[i] = est;
-        fill_mask[i] = 1;
+      } else if (mx[x] > 0.0f) {
+        const float wide_sum = wd[x][1];
+        const float fill = wsum >= min_support && est > 0.0f ? est
+                           : wide_sum >= min_support         ? wd[x][0] / wide_sum
+                                                             : 0.0f;
+        if (fill > 0.0f && mx[x] - mn[x] < static_cast<float>(spread_limit(config_, fill))) {
+          result[i] = fill;
+          fill_mask[i] = 1;
+        }
       }
     }
   }

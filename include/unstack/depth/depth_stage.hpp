@@ -39,12 +39,15 @@ enum class DepthFilter : std::uint8_t {
 struct DepthStageConfig {
   DepthFilter filter = DepthFilter::kJointBilateral;
   int radius = 2;               ///< filter window radius, pixels
+  /// Holes the guided window cannot reach (support below min_support) are filled from an
+  /// unguided box over this radius, under the same spread test (over this window).
+  int fill_radius = 5;
   double sigma_colour = 12.0;   ///< RGB range sigma (0..255 units) for the guided filters
   /// A hole is filled only when the valid depths around it (window radius) span less than
   /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an
   /// object boundary, an IR shadow) stays a hole.
-  double spread_abs = 0.01;
-  double spread_rel = 0.01;
+  double spread_abs = 0.02;
+  double spread_rel = 0.02;
   double min_support = 0.25;    ///< minimum share of filter weight on valid pixels to fill
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.

@@ -1,0 +1,188 @@
+// The depth stage: filling never bridges two surfaces, normals and gravity on known geometry, and
+// the filter comparison on OSD frames with known-valid pixels blanked out.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "test_support.hpp"
+#include "unstack/depth/depth_stage.hpp"
+#include "unstack/io/recordings.hpp"
+
+namespace unstack {
+namespace {
+
+Intrinsics vga() { return Intrinsics{525.0, 525.0, 319.5, 239.5, 640, 480}; }
+
+/// Left half a wall at 1.0 m, right half at 1.3 m, grey RGB with the edge visible in colour.
+void step_scene(std::vector<float>& depth, std::vector<Rgb8>& rgb) {
+  depth.assign(640 * 480, 0.0f);
+  rgb.assign(640 * 480, Rgb8{});
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      const bool left = x < 320;
+      depth[static_cast<std::size_t>(y * 640 + x)] = left ? 1.0f : 1.3f;
+      rgb[static_cast<std::size_t>(y * 640 + x)] = left ? Rgb8{200, 60, 60} : Rgb8{60, 60, 200};
+    }
+  }
+}
+
+// A hole straddling a depth edge is filled only with values on one of the two surfaces.
+TEST(DepthStage, FillingNeverBridgesADepthEdge) {
+  std::vector<float> depth;
+  std::vector<Rgb8> rgb;
+  step_scene(depth, rgb);
+  for (int y = 200; y < 210; ++y) {
+    for (int x = 314; x < 326; ++x) depth[static_cast<std::size_t>(y * 640 + x)] = 0.0f;
+  }
+  for (DepthFilter f : {DepthFilter::kBox, DepthFilter::kJointBilateral, DepthFilter::kGuided,
+                        DepthFilter::kFastGlobalSmoother}) {
+    DepthStageConfig c;
+    c.filter = f;
+    const DepthStage stage(Calibration::registered(vga(), "test"), c);
+    const DepthImage out = stage.filter(DepthImage(640, 480, depth), RgbImage(640, 480, rgb));
+    for (int y = 195; y < 215; ++y) {
+      for (int x = 300; x < 340; ++x) {
+        const float z = out.at(x, y);
+        if (z == 0.0f) continue;
+        EXPECT_TRUE(std::abs(z - 1.0f) < 0.01f || std::abs(z - 1.3f) < 0.01f)
+            << to_string(f) << " invented " << z << " m at " << x << "," << y;
+      }
+    }
+  }
+}
+
+// A small hole inside one surface is filled with that surface's depth.
+TEST(DepthStage, FillsAHoleInsideOneSurface) {
+  std::vector<float> depth;
+  std::vector<Rgb8> rgb;
+  step_scene(depth, rgb);
+  for (int y = 100; y < 104; ++y) {
+    for (int x = 100; x < 104; ++x) depth[static_cast<std::size_t>(y * 640 + x)] = 0.0f;
+  }
+  const DepthStage stage(Calibration::registered(vga(), "test"));
+  MaskImage filled;
+  const DepthImage out = stage.filter(DepthImage(640, 480, depth), RgbImage(640, 480, rgb), &filled);
+  EXPECT_NEAR(out.at(101, 101), 1.0f, 1e-4f);
+  EXPECT_EQ(filled.at(101, 101), 1);
+  EXPECT_EQ(filled.at(50, 50), 0);
+}
+
+// A tilted plane: normals within 1 degree of the true one, gravity opposite to it.
+TEST(DepthStage, NormalsAndGravityOfATiltedPlane) {
+  // Plane n . p + d = 0 with n facing the camera and up in the image (y < 0).
+  const Eigen::Vector3d n = Eigen::Vector3d(0.0, -0.8, -0.6).normalized();
+  const double d = 0.9;
+  const Intrinsics k = vga();
+  std::vector<float> depth(640 * 480, 0.0f);
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      const Eigen::Vector3d ray((x - k.cx) / k.fx, (y - k.cy) / k.fy, 1.0);
+      const double t = -d / n.dot(ray);
+      if (t > 0.3 && t < 4.0) depth[static_cast<std::size_t>(y * 640 + x)] = static_cast<float>(t);
+    }
+  }
+  DepthStageConfig c;
+  c.filter = DepthFilter::kNone;
+  const DepthStage stage(Calibration::registered(k, "test"), c);
+  const DepthStageResult r = stage.process(DepthImage(640, 480, depth), RgbImage{});
+  const Point3f& pn = r.normals.at(320, 300);
+  ASSERT_TRUE(pn.valid());
+  EXPECT_GT(Eigen::Vector3d(pn.x, pn.y, pn.z).dot(n), std::cos(1.0 * M_PI / 180.0));
+  ASSERT_TRUE(r.gravity.has_value());
+  EXPECT_EQ(r.gravity_source, "dominant-plane");
+  EXPECT_GT(r.gravity->dot(-n), std::cos(1.0 * M_PI / 180.0));
+}
+
+// With an accelerometer reading, gravity comes from it (rotated into the RGB frame).
+TEST(DepthStage, GravityFromTheAccelerometerWhenPresent) {
+  std::vector<float> depth;
+  std::vector<Rgb8> rgb;
+  step_scene(depth, rgb);
+  const DepthStage stage(Calibration::registered(vga(), "test"));
+  AccelSample a;
+  a.y = 819;
+  const DepthStageResult r = stage.process(DepthImage(640, 480, depth), RgbImage(640, 480, rgb), a);
+  ASSERT_TRUE(r.gravity.has_value());
+  EXPECT_EQ(r.gravity_source, "accelerometer");
+  EXPECT_NEAR(r.gravity->y(), 1.0, 1e-9);
+}
+
+struct FillFigures {
+  double filled = 0, rmse = 0, invented = 0;  // share filled, RMSE (m), share with error > 2 cm
+};
+
+/// Blanks 8x8 blocks of valid pixels (fixed seed, ~4 % of the valid pixels) and scores the fill.
+FillFigures blank_and_fill(const Frame& f, const Calibration& calib, DepthFilter filter) {
+  const DepthImage& truth = *f.metric_depth();
+  std::vector<float> holed = truth.copy_pixels();
+  std::vector<std::uint8_t> blanked(truth.size(), 0);
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> ux(0, 631), uy(0, 471);
+  for (int b = 0; b < 200; ++b) {
+    const int x0 = ux(rng), y0 = uy(rng);
+    for (int y = y0; y < y0 + 8; ++y) {
+      for (int x = x0; x < x0 + 8; ++x) {
+        const auto i = static_cast<std::size_t>(y * 640 + x);
+        if (holed[i] > 0) {
+          holed[i] = 0;
+          blanked[i] = 1;
+        }
+      }
+    }
+  }
+  DepthStageConfig c;
+  c.filter = filter;
+  const DepthStage stage(calib, c);
+  const DepthImage out = stage.filter(DepthImage(640, 480, holed), *f.rgb());
+  std::size_t n = 0, filled = 0, bad = 0;
+  double se = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (!blanked[i]) continue;
+    ++n;
+    if (out.data()[i] == 0) continue;
+    ++filled;
+    const double e = out.data()[i] - truth.data()[i];
+    se += e * e;
+    if (std::abs(e) > 0.02) ++bad;
+  }
+  FillFigures r;
+  r.filled = static_cast<double>(filled) / static_cast<double>(n);
+  r.rmse = filled ? std::sqrt(se / static_cast<double>(filled)) : 0.0;
+  r.invented = filled ? static_cast<double>(bad) / static_cast<double>(filled) : 0.0;
+  return r;
+}
+
+// The comparison behind the default filter (docs/SEGMENTATION.md): every candidate on OSD frames
+// with known depth blanked out. The default must fill most blanked pixels, accurately, and
+// invent (error > 2 cm) almost nothing.
+TEST(DepthStage, FilterComparisonOnOsdFramesWithBlankedPixels) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
+  const DepthFilter filters[] = {DepthFilter::kBox, DepthFilter::kJointBilateral,
+                                 DepthFilter::kGuided, DepthFilter::kFastGlobalSmoother};
+  FillFigures sum[4];
+  const char* scenes[] = {"learn3.pcd", "learn20.pcd", "learn29.pcd", "learn36.pcd"};
+  for (const char* s : scenes) {
+    auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + s));
+    const Frame f = *rec->next();
+    for (int k = 0; k < 4; ++k) {
+      const FillFigures r = blank_and_fill(f, rec->info().calibration, filters[k]);
+      sum[k].filled += r.filled / 4;
+      sum[k].rmse += r.rmse / 4;
+      sum[k].invented += r.invented / 4;
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    std::printf("filter %-16s filled %.3f  rmse %.4f m  invented(>2cm) %.4f\n",
+                to_string(filters[k]).c_str(), sum[k].filled, sum[k].rmse, sum[k].invented);
+  }
+  const FillFigures& chosen = sum[1];  // the default, joint bilateral
+  EXPECT_EQ(DepthStageConfig{}.filter, DepthFilter::kJointBilateral);
+  EXPECT_GT(chosen.filled, 0.5);
+  EXPECT_LT(chosen.rmse, 0.01);
+  EXPECT_LT(chosen.invented, 0.02);
+}
+
+}  // namespace
+}  // namespace unstack
