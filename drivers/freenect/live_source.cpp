@@ -1,23 +1,21 @@
-// LiveSource over libfreenect's sync API. See the header for the threading and watchdog contract.
+// LiveSource over libfreenect's async API. See the header for the threading and watchdog contract.
 //
-// Two detached reader threads per connection, each holding a shared_ptr to `Shared` so that a
-// reader blocked forever inside libfreenect never touches freed memory of ours:
-//  - the depth reader blocks in freenect_sync_get_depth (11-bit), then reads the tilt state, pairs
-//    the newest RGB image by device time and queues the frame;
-//  - the RGB reader blocks in freenect_sync_get_video and keeps only the newest image.
-// A reader that sees `stop` after its call returns leaves; `running` counts readers still inside.
+// The reader thread owns the whole libfreenect session (init, open, start, event loop, stop,
+// close, shutdown). The callbacks run inside freenect_process_events_timeout on that thread and
+// copy the buffers at once; after each slice the thread reads the tilt state (a USB control
+// transfer, which must not run inside a callback) and hands the finished frames to `Shared`.
+// The reader holds a shared_ptr to `Shared`, so a reader that had to be abandoned never touches
+// freed memory of ours.
 #include <libfreenect.h>
-#include <libfreenect_sync.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
-#include <future>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "unstack/core/error.hpp"
@@ -39,20 +37,6 @@ double unix_now() {
       .count();
 }
 
-/// Calls freenect_sync_stop, waiting at most `wait` for it (it joins libfreenect's USB thread,
-/// which may itself be stuck). False when it did not return in time (the helper is abandoned).
-bool sync_stop_bounded(std::chrono::milliseconds wait) {
-  auto done = std::make_shared<std::promise<void>>();
-  auto future = done->get_future();
-  std::thread([done] {
-    freenect_sync_stop();
-    done->set_value();
-  }).detach();
-  if (future.wait_for(wait) == std::future_status::ready) return true;
-  g_abandoned.store(true);
-  return false;
-}
-
 }  // namespace
 
 struct LiveSource::Shared {
@@ -60,91 +44,126 @@ struct LiveSource::Shared {
   std::condition_variable cv;
   std::deque<FrameData> queue;  // read, not yet taken by next(); oldest first
   std::uint64_t dropped = 0;
-  std::optional<RgbImage> rgb;  // newest RGB image and its stamps
-  std::uint32_t rgb_device_time = 0;
-  double rgb_host_time = 0.0;
-  std::string error;            // a reader's fatal error, reported by next()
+  std::string failure;  // why the event loop ended (empty while it runs)
   bool stop = false;
-  int running = 0;
+  bool exited = false;  // the reader left libfreenect for good
   Clock::time_point started = Clock::now();
   std::optional<Clock::time_point> last_depth;
 };
 
 namespace {
 
-void depth_reader(std::shared_ptr<LiveSource::Shared> s, LiveOptions o) {
-  const auto tolerance_ticks = static_cast<std::int64_t>(o.pair_tolerance_s * kTicksPerSecond);
-  const std::size_t capacity = std::max<std::size_t>(1, o.queue_capacity);
-  while (true) {
-    void* depth = nullptr;
-    std::uint32_t ts = 0;
-    const int rc = freenect_sync_get_depth(&depth, &ts, o.device_index, FREENECT_DEPTH_11BIT);
-    const double host = unix_now();
-    std::optional<AccelSample> accel;
-    if (rc == 0 && o.accel) {
-      freenect_raw_tilt_state* tilt = nullptr;
-      if (freenect_sync_get_tilt_state(&tilt, o.device_index) == 0 && tilt != nullptr) {
-        accel = AccelSample{tilt->accelerometer_x, tilt->accelerometer_y, tilt->accelerometer_z,
-                            tilt->tilt_angle, static_cast<std::uint8_t>(tilt->tilt_status), host};
-      }
+/// Reader-thread-local state the callbacks fill (reached through freenect_get_user).
+struct Session {
+  LiveOptions options;
+  std::vector<FrameData> ready;  // depth frames completed during the current slice
+  std::optional<RgbImage> rgb;   // newest RGB image and its stamps
+  std::uint32_t rgb_device_time = 0;
+  double rgb_host_time = 0;
+};
+
+void on_depth(freenect_device* dev, void* depth, std::uint32_t ts) {
+  auto* s = static_cast<Session*>(freenect_get_user(dev));
+  const auto* px = static_cast<const std::uint16_t*>(depth);
+  FrameData d;
+  d.host_time = unix_now();
+  d.depth_device_time = ts;
+  d.raw_disparity =
+      DisparityImage(kWidth, kHeight, std::vector<std::uint16_t>(px, px + kWidth * kHeight));
+  if (s->rgb) {
+    const auto gap = static_cast<std::int32_t>(ts - s->rgb_device_time);  // modulo 2^32
+    const auto tolerance = static_cast<std::int64_t>(s->options.pair_tolerance_s * kTicksPerSecond);
+    if (std::abs(static_cast<std::int64_t>(gap)) <= tolerance) {
+      d.rgb = s->rgb;
+      d.rgb_device_time = s->rgb_device_time;
+      d.rgb_host_time = s->rgb_host_time;
     }
-    std::lock_guard lock(s->m);
-    if (s->stop) break;
-    if (rc != 0 || depth == nullptr) {
-      s->error = "libfreenect could not read depth from Kinect #" +
-                 std::to_string(o.device_index) + " (unplugged?)";
-      break;
-    }
-    const auto* px = static_cast<const std::uint16_t*>(depth);
-    FrameData d;
-    d.host_time = host;
-    d.depth_device_time = ts;
-    d.raw_disparity = DisparityImage(kWidth, kHeight, std::vector<std::uint16_t>(px, px + kWidth * kHeight));
-    if (s->rgb) {
-      const auto gap = static_cast<std::int32_t>(ts - s->rgb_device_time);  // modulo 2^32
-      if (std::abs(static_cast<std::int64_t>(gap)) <= tolerance_ticks) {
-        d.rgb = s->rgb;
-        d.rgb_device_time = s->rgb_device_time;
-        d.rgb_host_time = s->rgb_host_time;
-      }
-    }
-    d.accel = accel;
-    d.origin.source = "freenect";
-    if (s->queue.size() >= capacity) {
-      s->queue.pop_front();
-      ++s->dropped;
-    }
-    s->queue.push_back(std::move(d));
-    s->last_depth = Clock::now();
-    s->cv.notify_all();
   }
-  --s->running;
-  s->cv.notify_all();
+  d.origin.source = "freenect";
+  s->ready.push_back(std::move(d));
 }
 
-void rgb_reader(std::shared_ptr<LiveSource::Shared> s, LiveOptions o) {
-  while (true) {
-    void* video = nullptr;
-    std::uint32_t ts = 0;
-    const int rc = freenect_sync_get_video(&video, &ts, o.device_index, FREENECT_VIDEO_RGB);
-    const double host = unix_now();
-    std::optional<RgbImage> image;
-    if (rc == 0 && video != nullptr) {
-      const auto* px = static_cast<const Rgb8*>(video);
-      image = RgbImage(kWidth, kHeight, std::vector<Rgb8>(px, px + kWidth * kHeight));
-    }
-    std::lock_guard lock(s->m);
-    if (s->stop) break;
-    if (!image) {
-      // Depth is what the pipeline needs; a lost RGB stream only means unpaired frames.
-      break;
-    }
-    s->rgb = std::move(image);
-    s->rgb_device_time = ts;
-    s->rgb_host_time = host;
+void on_video(freenect_device* dev, void* video, std::uint32_t ts) {
+  auto* s = static_cast<Session*>(freenect_get_user(dev));
+  const auto* px = static_cast<const Rgb8*>(video);
+  s->rgb = RgbImage(kWidth, kHeight, std::vector<Rgb8>(px, px + kWidth * kHeight));
+  s->rgb_device_time = ts;
+  s->rgb_host_time = unix_now();
+}
+
+/// Opens the device and runs the event loop until told to stop or the loop fails. Returns the
+/// failure ("" when stopped).
+std::string run_session(LiveSource::Shared& shared, const LiveOptions& o) {
+  Session session{o, {}, {}, 0, 0};
+  freenect_context* ctx = nullptr;
+  if (freenect_init(&ctx, nullptr) < 0 || ctx == nullptr) return "libfreenect could not start";
+  freenect_set_log_level(ctx, FREENECT_LOG_ERROR);
+  freenect_select_subdevices(ctx, static_cast<freenect_device_flags>(
+                                      FREENECT_DEVICE_CAMERA |
+                                      (o.accel ? FREENECT_DEVICE_MOTOR : 0)));
+  freenect_device* dev = nullptr;
+  std::string failure;
+  if (freenect_open_device(ctx, &dev, o.device_index) < 0) {
+    freenect_shutdown(ctx);
+    return "cannot open Kinect #" + std::to_string(o.device_index);
   }
-  --s->running;
-  s->cv.notify_all();
+  freenect_set_user(dev, &session);
+  freenect_set_depth_callback(dev, on_depth);
+  freenect_set_depth_mode(dev, freenect_find_depth_mode(FREENECT_RESOLUTION_MEDIUM,
+                                                        FREENECT_DEPTH_11BIT));
+  if (freenect_start_depth(dev) < 0) failure = "cannot start the depth stream";
+  if (failure.empty() && o.rgb) {
+    freenect_set_video_callback(dev, on_video);
+    freenect_set_video_mode(dev, freenect_find_video_mode(FREENECT_RESOLUTION_MEDIUM,
+                                                          FREENECT_VIDEO_RGB));
+    if (freenect_start_video(dev) < 0) failure = "cannot start the RGB stream";
+  }
+  const std::size_t capacity = std::max<std::size_t>(1, o.queue_capacity);
+  while (failure.empty()) {
+    {
+      std::lock_guard lock(shared.m);
+      if (shared.stop) break;
+    }
+    timeval slice{0, 100000};  // 100 ms: the longest the loop ever blocks
+    if (freenect_process_events_timeout(ctx, &slice) < 0) {
+      failure = LiveSource::under_fakenect() ? "end of the fakenect recording"
+                                             : "libfreenect's event loop failed (Kinect unplugged?)";
+    }
+    if (session.ready.empty()) continue;
+    std::optional<AccelSample> accel;
+    if (o.accel && freenect_update_tilt_state(dev) == 0) {
+      if (freenect_raw_tilt_state* t = freenect_get_tilt_state(dev)) {
+        accel = AccelSample{t->accelerometer_x, t->accelerometer_y, t->accelerometer_z,
+                            t->tilt_angle, static_cast<std::uint8_t>(t->tilt_status),
+                            unix_now()};
+      }
+    }
+    std::lock_guard lock(shared.m);
+    for (auto& d : session.ready) {
+      d.accel = accel;
+      if (shared.queue.size() >= capacity) {
+        shared.queue.pop_front();
+        ++shared.dropped;
+      }
+      shared.queue.push_back(std::move(d));
+    }
+    session.ready.clear();
+    shared.last_depth = Clock::now();
+    shared.cv.notify_all();
+  }
+  freenect_stop_depth(dev);
+  if (o.rgb) freenect_stop_video(dev);
+  freenect_close_device(dev);
+  freenect_shutdown(ctx);
+  return failure;
+}
+
+void reader_main(std::shared_ptr<LiveSource::Shared> shared, LiveOptions o) {
+  std::string failure = run_session(*shared, o);
+  std::lock_guard lock(shared->m);
+  shared->failure = failure.empty() ? "stopped" : failure;
+  shared->exited = true;
+  shared->cv.notify_all();
 }
 
 }  // namespace
@@ -173,45 +192,44 @@ LiveSource::LiveSource(LiveOptions options) : options_(std::move(options)) {
                                     : "kinect:" + std::to_string(options_.device_index);
   info_.calibration = options_.calibration;
   info_.has_accel = options_.accel;
-  start_readers();
+  start_reader();
 }
 
-void LiveSource::start_readers() {
+void LiveSource::start_reader() {
   shared_ = std::make_shared<Shared>();
-  shared_->running = options_.rgb ? 2 : 1;
-  std::thread(depth_reader, shared_, options_).detach();
-  if (options_.rgb) std::thread(rgb_reader, shared_, options_).detach();
+  reader_ = std::make_unique<std::thread>(reader_main, shared_, options_);
 }
 
-bool LiveSource::stop_readers(std::chrono::milliseconds wait) {
+void LiveSource::stop_reader() {
+  if (!reader_) return;
   std::unique_lock lock(shared_->m);
-  if (shared_->stop) return shared_->running == 0;  // already stopped (or abandoned)
   shared_->stop = true;
-  const bool left =
-      shared_->cv.wait_for(lock, wait, [&] { return shared_->running == 0; });
+  // One event-loop slice is 100 ms; the timeout leaves room for libusb's own teardown.
+  const bool left = shared_->cv.wait_for(lock, std::max(options_.timeout, std::chrono::milliseconds(500)),
+                                         [&] { return shared_->exited; });
   lock.unlock();
-  if (!left) {
-    // A reader is blocked inside libfreenect: it cannot be joined. It only holds `shared_`.
+  if (left) {
+    reader_->join();
+  } else {
+    reader_->detach();  // stuck inside libusb: it only holds `shared_`
     g_abandoned.store(true);
-    return false;
   }
-  return sync_stop_bounded(wait);
+  reader_.reset();
 }
 
-LiveSource::~LiveSource() {
-  // A frame is due every ~33 ms, so readers that are not stalled leave well within the timeout.
-  (void)stop_readers(options_.timeout);
-}
+LiveSource::~LiveSource() { stop_reader(); }
 
 std::optional<Frame> LiveSource::next() {
-  auto first_wait = options_.first_frame_timeout;
+  std::optional<Clock::time_point> reconnect_until;
   for (;;) {
     std::unique_lock lock(shared_->m);
+    bool stalled = false;
     for (;;) {
       if (!shared_->queue.empty()) {
         FrameData d = std::move(shared_->queue.front());
         shared_->queue.pop_front();
         lock.unlock();
+        if (reconnect_until) ++stats_.reconnects;
         d.sequence = next_sequence_;
         d.origin.index = static_cast<std::int64_t>(next_sequence_);
         ++next_sequence_;
@@ -219,39 +237,39 @@ std::optional<Frame> LiveSource::next() {
         if (d.rgb) ++stats_.with_rgb;
         return Frame(std::move(d));
       }
-      if (!shared_->error.empty()) break;
+      if (shared_->exited) break;
       const auto deadline = shared_->last_depth ? *shared_->last_depth + options_.timeout
-                                                : shared_->started + first_wait;
-      if (Clock::now() >= deadline) break;
+                                                : shared_->started + options_.first_frame_timeout;
+      if (Clock::now() >= deadline) {
+        stalled = true;
+        break;
+      }
       shared_->cv.wait_until(lock, deadline);
     }
-    const std::string error = shared_->error;
     const bool had_frames = shared_->last_depth.has_value();
+    std::string what = shared_->failure;
     lock.unlock();
-    if (error.empty()) ++stats_.stalls;
-    const auto waited = had_frames ? options_.timeout : first_wait;
-    const std::string what =
-        error.empty() ? "Kinect #" + std::to_string(options_.device_index) + " stalled: no depth "
-                            "frame for " + std::to_string(waited.count()) + " ms"
-                      : error;
-    (void)stop_readers(std::chrono::milliseconds(0));  // stalled readers: abandoned at once
-    if (options_.reconnect) {
-      const auto until = Clock::now() + options_.reconnect_window;
-      // libfreenect's sync state must be torn down before it can open the device again.
-      if (sync_stop_bounded(options_.timeout)) {
-        while (Clock::now() < until && device_count() <= options_.device_index) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(200));
-        }
-        if (Clock::now() < until) {
-          dropped_before_ += shared_->dropped;
-          ++stats_.reconnects;
-          start_readers();
-          first_wait = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
-          continue;
-        }
-      }
+    if (stalled) {
+      ++stats_.stalls;
+      const auto waited = had_frames ? options_.timeout : options_.first_frame_timeout;
+      what = "Kinect #" + std::to_string(options_.device_index) + " stalled: no depth frame for " +
+             std::to_string(waited.count()) + " ms";
     }
-    if (error.empty() && options_.on_stall == StallPolicy::kEndOfStream) return std::nullopt;
+    stop_reader();
+    stats_.end_reason = what;
+    if (options_.on_stall == StallPolicy::kEndOfStream) return std::nullopt;
+    if (options_.reconnect) {
+      if (!reconnect_until) reconnect_until = Clock::now() + options_.reconnect_window;
+      while (Clock::now() < *reconnect_until && device_count() <= options_.device_index) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      }
+      if (Clock::now() < *reconnect_until && !threads_abandoned()) {
+        start_reader();
+        continue;
+      }
+      what += " (no stream again within the reconnect window)";
+      stats_.end_reason = what;
+    }
     throw DeviceError(what);
   }
 }
@@ -259,7 +277,7 @@ std::optional<Frame> LiveSource::next() {
 LiveStats LiveSource::stats() const {
   LiveStats s = stats_;
   std::lock_guard lock(shared_->m);
-  s.queue_dropped = dropped_before_ + shared_->dropped;
+  s.queue_dropped = shared_->dropped;
   return s;
 }
 

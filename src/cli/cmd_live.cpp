@@ -2,7 +2,7 @@
 // pipeline, one JSON event line per frame on stdout, a summary on stderr.
 //
 // Ending: --frames N, SIGINT / SIGTERM, or the watchdog: no depth frame for --timeout seconds is a
-// stall (exit 5) or, under fakenect (FAKENECT_PATH set) or with --stall-ends, the end of the
+// stall (exit 5) or, under fakenect (FAKENECT_PATH set) or with --on-stall end, the end of the
 // recording (exit 0). A stalled libfreenect reader cannot be joined; after every output is
 // flushed the process then ends with std::_Exit (drivers/freenect/.../freenect.hpp).
 #include <cstdio>
@@ -27,8 +27,10 @@ struct LiveCliOptions {
   double first_timeout_s = 5.0;
   int device = 0;
   bool reconnect = false;
-  bool stall_ends = false;
+  double reconnect_window_s = 10.0;
+  std::string on_stall = "auto";
   bool no_rgb = false;
+  bool no_accel = false;
   bool no_events = false;
   std::string calibration;
   std::string stats;
@@ -58,8 +60,11 @@ int run_live(const LiveCliOptions& o) {
   lo.timeout = to_ms(o.timeout_s);
   lo.first_frame_timeout = to_ms(std::max(o.first_timeout_s, o.timeout_s));
   lo.reconnect = o.reconnect;
+  lo.reconnect_window = to_ms(o.reconnect_window_s);
   lo.rgb = !o.no_rgb;
-  const bool stall_ends = o.stall_ends || LiveSource::under_fakenect();
+  lo.accel = !o.no_accel;
+  const bool stall_ends =
+      o.on_stall == "end" || (o.on_stall == "auto" && LiveSource::under_fakenect());
   lo.on_stall = stall_ends ? StallPolicy::kEndOfStream : StallPolicy::kError;
   if (!o.calibration.empty()) lo.calibration = load_calibration(o.calibration);
 
@@ -108,9 +113,8 @@ int run_live(const LiveCliOptions& o) {
     end = "interrupted";
   } else if (result.error) {
     end = "error";
-  } else if (live_stats.stalls > 0) {
-    end = "end of stream: no depth frame for " + std::to_string(lo.timeout.count()) + " ms" +
-          (LiveSource::under_fakenect() ? " (end of the fakenect recording)" : "");
+  } else if (!live_stats.end_reason.empty()) {
+    end = "end of stream: " + live_stats.end_reason;
   }
   std::fprintf(stderr,
                "live: %llu frames (%llu with RGB), %llu dropped, %llu stall(s), %llu "
@@ -151,11 +155,19 @@ UNSTACK_COMMAND(live, "Run the pipeline on a live Kinect (or under fakenect on a
                       ->check(CLI::Range(0.05, 120.0));
                   app.add_option("--device", o->device, "Kinect index")->check(CLI::NonNegativeNumber);
                   app.add_flag("--reconnect", o->reconnect,
-                               "On a stall, restart libfreenect and wait up to 10 s for the Kinect");
-                  app.add_flag("--stall-ends", o->stall_ends,
-                               "A stall ends the stream (exit 0) instead of being an error (exit "
-                               "5); always so under fakenect");
-                  app.add_flag("--no-rgb", o->no_rgb, "Read depth and accelerometer only");
+                               "On a stall, wait --reconnect-window more seconds for the stream to "
+                               "resume before giving up");
+                  app.add_option("--reconnect-window", o->reconnect_window_s,
+                                 "Seconds --reconnect waits for the stream to resume")
+                      ->capture_default_str()
+                      ->check(CLI::Range(0.0, 600.0));
+                  app.add_option("--on-stall", o->on_stall,
+                                 "What a stall is: error (exit 5), end (of the stream, exit 0), or "
+                                 "auto (end under fakenect, else error)")
+                      ->capture_default_str()
+                      ->check(CLI::IsMember({"auto", "error", "end"}));
+                  app.add_flag("--no-rgb", o->no_rgb, "Do not read the RGB stream");
+                  app.add_flag("--no-accel", o->no_accel, "Do not read the accelerometer");
                   app.add_flag("--no-events", o->no_events, "Do not print the per-frame JSON lines");
                   app.add_option("--calibration", o->calibration, "Calibration YAML")
                       ->check(CLI::ExistingFile);

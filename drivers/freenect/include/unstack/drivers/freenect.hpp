@@ -1,26 +1,33 @@
-// The live Kinect v1 source: libfreenect's sync API behind a watchdog.
+// The live Kinect v1 source: libfreenect's async API in a reader thread, behind a watchdog.
 //
-// Threading: LiveSource owns two reader threads (depth + accelerometer, RGB) that block inside
-// libfreenect; next() is called from one consumer thread at a time. libfreenect's sync calls have
-// no timeout, so a stalled or unplugged Kinect (and Debian's fakenect after the last recorded
-// frame) leaves a reader blocked forever. The watchdog in next() notices that no depth frame came
-// for `LiveOptions::timeout` and reports it (DeviceError, or the end of the stream). A blocked reader
-// cannot be joined or cancelled: it is detached and `threads_abandoned()` becomes true. The process
-// must then end with std::_Exit after flushing its outputs (normal exit would run static
-// destructors under a thread that still sits inside libfreenect). The CLI does exactly that.
+// Threading: LiveSource owns one reader thread that runs libfreenect's event loop
+// (freenect_process_events_timeout, 100 ms slices) and copies each depth / RGB buffer inside the
+// callbacks, in that thread, so no libfreenect buffer is ever read after libfreenect may reuse
+// it. next() is called from one consumer thread at a time.
+// Why not the sync API: it has no timeout, and under Debian's fakenect its USB thread tears the
+// buffers down right after the last frame while a reader may still be copying one (seen here as a
+// segfault in about one run of three). The async loop returns instead (-1 at the end of a
+// recording) and never blocks for longer than a slice.
+// Watchdog: no depth frame for `LiveOptions::timeout` is a stall (a Kinect that stopped
+// streaming); the event loop failing (unplugged; the end of a fakenect recording) ends the stream
+// at once. If the reader ever fails to come back within the timeout after being told to stop
+// (stuck inside libusb), it is detached and `threads_abandoned()` becomes true: the process must
+// then end with std::_Exit after flushing its outputs. The CLI does exactly that.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
+#include <thread>
 
 #include "unstack/core/calibration.hpp"
 #include "unstack/io/source.hpp"
 
 namespace unstack {
 
-/// What a stall (no depth frame for `timeout`) means.
+/// What a stall (no depth frame for `timeout`) or a failed event loop means.
 enum class StallPolicy : std::uint8_t {
   kError,        ///< next() throws DeviceError (a real Kinect that stopped or was unplugged)
   kEndOfStream,  ///< next() returns nothing (fakenect at the end of its recording)
@@ -33,8 +40,8 @@ struct LiveOptions {
   /// Allowance for the first frame (a real Kinect takes a second or two to start streaming).
   std::chrono::milliseconds first_frame_timeout{5000};
   StallPolicy on_stall = StallPolicy::kError;
-  /// On a stall, restart libfreenect and wait up to `reconnect_window` for a device to stream
-  /// again before applying `on_stall`. Best effort: the old, blocked reader is abandoned.
+  /// On a stall or a failed event loop (kError policy only), close libfreenect and open the
+  /// device again, retrying for up to `reconnect_window` (counted in LiveStats::reconnects).
   bool reconnect = false;
   std::chrono::milliseconds reconnect_window{10000};
   bool rgb = true;
@@ -54,14 +61,16 @@ struct LiveStats {
   std::uint64_t queue_dropped = 0;  ///< read but dropped because next() was not called in time
   std::uint64_t stalls = 0;
   std::uint64_t reconnects = 0;
+  /// Why next() returned nothing or threw, e.g. "end of the fakenect recording"; empty before.
+  std::string end_reason;
 };
 
 class LiveSource final : public FrameSource {
  public:
-  /// Checks that libfreenect sees a Kinect at `options.device_index` and starts the readers.
+  /// Checks that libfreenect sees a Kinect at `options.device_index` and starts the reader.
   /// Throws DeviceError ("no Kinect found ...") when there is none; nothing is left running then.
   explicit LiveSource(LiveOptions options);
-  /// Stops the readers: joins them when they come back within the timeout, else abandons them.
+  /// Stops the reader: joins it when it comes back within the timeout, else abandons it.
   ~LiveSource() override;
   LiveSource(const LiveSource&) = delete;
   LiveSource& operator=(const LiveSource&) = delete;
@@ -82,18 +91,18 @@ class LiveSource final : public FrameSource {
   /// with std::_Exit (see the header comment).
   static bool threads_abandoned();
 
-  /// Implementation detail: the state the reader threads share with the source (live_source.cpp).
+  /// Implementation detail: the state the reader thread shares with the source (live_source.cpp).
   struct Shared;
 
  private:
-  void start_readers();
-  bool stop_readers(std::chrono::milliseconds wait);
+  void start_reader();
+  void stop_reader();  // joins, or detaches after `timeout` (then threads_abandoned())
 
   LiveOptions options_;
   SourceInfo info_;
-  std::shared_ptr<Shared> shared_;  // shared with the reader threads, which may outlive *this
+  std::shared_ptr<Shared> shared_;  // shared with the reader thread, which may outlive *this
+  std::unique_ptr<std::thread> reader_;
   std::uint64_t next_sequence_ = 0;
-  std::uint64_t dropped_before_ = 0;  // queue drops of earlier connections (reconnects)
   LiveStats stats_;
 };
 
