@@ -11,6 +11,9 @@
 #include "unstack/core/error.hpp"
 #include "unstack/geometry/depth.hpp"
 #include "unstack/io/replay.hpp"
+#include "unstack/pipeline/depth_stage.hpp"
+#include "unstack/pipeline/output.hpp"
+#include "unstack/pipeline/runner.hpp"
 
 namespace unstack::cli {
 namespace {
@@ -23,7 +26,54 @@ struct ReplayCliOptions {
   bool strict = false;
   std::int64_t max_frames = -1;
   bool frames = false;
+  // Pipeline options (src/pipeline): any of them runs the frames through the pipeline runners.
+  bool profile = false;
+  std::string stats;
+  std::string trace;
+  std::string runner;  // "graph" or "seq"; empty = not asked
+  int threads = 0;
+  std::size_t in_flight = 0;
+  [[nodiscard]] bool use_pipeline() const {
+    return profile || !stats.empty() || !trace.empty() || !runner.empty();
+  }
 };
+
+// Replay through the pipeline: paced replay drops the oldest unstarted frame when busy (like
+// live), as fast as possible drops nothing.
+int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const SourceInfo& info,
+                        double speed) {
+  pipeline::Pipeline p;
+  p.add(pipeline::DepthStage(info.calibration));
+  pipeline::RunOptions ro;
+  ro.runner = o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;
+  ro.threads = o.threads;
+  ro.max_in_flight = o.in_flight;
+  ro.drop_when_busy = speed > 0;
+  ro.trace = !o.trace.empty();
+  ro.should_stop = [] { return interrupted(); };
+  const bool events = o.frames;
+  const auto r = pipeline::run(
+      replayer, p,
+      [events](const pipeline::FrameContext& ctx) {
+        if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
+      },
+      ro);
+  const auto& st = replayer.stats();
+  std::fprintf(stderr,
+               "replayed %llu frames (%llu corrupt skipped, %llu loops, %llu dropped) in %.3f s, "
+               "%.1f frames/s\n",
+               static_cast<unsigned long long>(r.frames),
+               static_cast<unsigned long long>(st.corrupt),
+               static_cast<unsigned long long>(st.loops),
+               static_cast<unsigned long long>(r.dropped), r.elapsed_s,
+               r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0);
+  if (o.profile) pipeline::write_profile_table(std::cerr, r);
+  if (!o.stats.empty()) pipeline::write_stats(o.stats, r);
+  if (!o.trace.empty()) pipeline::write_chrome_trace(o.trace, r);
+  if (r.error) std::rethrow_exception(r.error);
+  if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
+  return 0;
+}
 
 double parse_rate(const std::string& s) {
   if (s == "max") return 0.0;
@@ -60,6 +110,8 @@ int run_replay(const ReplayCliOptions& o) {
   replayer.on_problem([](const FrameError& e) {
     std::cerr << "unstack: skipped corrupt frame: " << e.what() << "\n";
   });
+
+  if (o.use_pipeline()) return run_replay_pipeline(o, replayer, info, ro.speed);
 
   const DisparityConverter converter(info.calibration.disparity);
   const DepthRegistrar registrar(info.calibration);
@@ -129,6 +181,19 @@ UNSTACK_COMMAND(replay, "Replay a recording through the pipeline (pacing, loopin
                   app.add_flag("--strict", o->strict, "A corrupt frame is fatal (exit 3), not skipped");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
                   app.add_flag("--frames", o->frames, "Print one JSON line per frame on stdout");
+                  app.add_flag("--profile", o->profile,
+                               "Run through the pipeline; print per-stage latency at the end");
+                  app.add_option("--stats", o->stats,
+                                 "Run through the pipeline; write the run summary JSON to FILE");
+                  app.add_option("--trace", o->trace,
+                                 "Run through the pipeline; write a Chrome trace-event JSON");
+                  app.add_option("--runner", o->runner,
+                                 "Pipeline runner: graph (oneTBB flow graph) or seq")
+                      ->check(CLI::IsMember({"graph", "seq"}));
+                  app.add_option("--threads", o->threads, "Graph worker threads (0 = all cores)")
+                      ->check(CLI::NonNegativeNumber);
+                  app.add_option("--in-flight", o->in_flight,
+                                 "Frames in flight at most (0 = threads + 1)");
                   return [o] { return run_replay(*o); };
                 });
 
