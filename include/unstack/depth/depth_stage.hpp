@@ -41,14 +41,16 @@ struct DepthStageConfig {
   int radius = 2;               ///< filter window radius, pixels
   /// Holes the guided window cannot reach (support below min_support) are filled from an
   /// unguided box over this radius, under the same spread test (over this window).
-  int fill_radius = 5;
+  int fill_radius = 8;
   double sigma_colour = 12.0;   ///< RGB range sigma (0..255 units) for the guided filters
   /// A hole is filled only when the valid depths around it (window radius) span less than
   /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an
   /// object boundary, an IR shadow) stays a hole.
   double spread_abs = 0.02;
   double spread_rel = 0.02;
-  double min_support = 0.25;    ///< minimum share of filter weight on valid pixels to fill
+  /// Minimum share of filter weight on valid pixels to fill: above one half, so a hole is filled
+  /// only when surrounded, never by extrapolating past the edge of the valid data.
+  double min_support = 0.55;
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
   double smooth_sigmas = 3.0;

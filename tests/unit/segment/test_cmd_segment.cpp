@@ -1,0 +1,52 @@
+// `unstack segment`: the files it writes and their agreement with each other.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+#include <map>
+
+#include "test_support.hpp"
+
+namespace unstack {
+namespace {
+
+TEST(CmdSegment, WritesLabelsOverlayAndJsonPerFrame) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
+  testing::TempDir dir;
+  const auto r = testing::run_unstack("segment " + testing::real_data("osd-learn/learn20.pcd").string() +
+                                      " --out " + dir.path().string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const cv::Mat labels = cv::imread((dir / "000000.labels.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(labels.empty());
+  EXPECT_EQ(labels.type(), CV_16UC1);
+  EXPECT_EQ(labels.cols, 640);
+  EXPECT_EQ(labels.rows, 480);
+  const cv::Mat overlay = cv::imread((dir / "000000.overlay.png").string(), cv::IMREAD_COLOR);
+  EXPECT_EQ(overlay.cols, 640);
+  std::ifstream in(dir / "000000.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::map<int, std::size_t> counted;
+  for (int y = 0; y < labels.rows; ++y) {
+    for (int x = 0; x < labels.cols; ++x) {
+      if (const int l = labels.at<std::uint16_t>(y, x)) ++counted[l];
+    }
+  }
+  ASSERT_EQ(j["regions"].size(), counted.size());
+  for (const auto& reg : j["regions"]) {
+    EXPECT_EQ(reg["pixels"].get<std::size_t>(), counted[reg["id"].get<int>()]);
+    EXPECT_EQ(reg["centroid"].size(), 3u);
+    EXPECT_TRUE(reg["kind"] == "plane" || reg["kind"] == "object");
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "000001.json"));
+}
+
+TEST(CmdSegment, FailsWithInputExitCodeOnAMissingSource) {
+  testing::TempDir dir;
+  const auto r = testing::run_unstack("segment /nonexistent/x.pcd --out " + dir.path().string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+}
+
+}  // namespace
+}  // namespace unstack

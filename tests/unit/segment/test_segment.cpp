@@ -1,0 +1,226 @@
+// The segmenter on a rendered scene with exact ground truth (a box standing on a box, a third box
+// apart, on a table), on OSD frames against PCL's organised pipeline, and the incremental call.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "test_support.hpp"
+#include "unstack/io/recordings.hpp"
+#include "unstack/segment/evaluation.hpp"
+#include "unstack/segment/pcl_baselines.hpp"
+#include "unstack/segment/segmentation.hpp"
+
+namespace unstack {
+namespace {
+
+struct Box {
+  Eigen::Vector3d lo, hi;  // world, metres, z up
+  std::uint16_t label;
+  Rgb8 colour;
+};
+
+struct Rendered {
+  DepthImage depth;
+  RgbImage rgb;
+  LabelImage truth;
+  Eigen::Vector3d up_in_camera;
+};
+
+/// Ray casts boxes on a table (z = 0) from a camera 0.9 m above it looking 1 m ahead and down,
+/// with 1 mm Gaussian depth noise (fixed seed). Labels in the OSD convention.
+Rendered render(const std::vector<Box>& boxes, const Intrinsics& k) {
+  const Eigen::Vector3d eye(0, 0, 0.9), target(0, 1.0, 0);
+  const Eigen::Vector3d f = (target - eye).normalized();
+  const Eigen::Vector3d r = f.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d down = f.cross(r);
+  std::vector<float> depth(640 * 480, 0.0f);
+  std::vector<Rgb8> rgb(640 * 480, Rgb8{120, 100, 80});
+  std::vector<std::uint16_t> truth(640 * 480, 0);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.001f);
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const Eigen::Vector3d dir = r * ((u - k.cx) / k.fx) + down * ((v - k.cy) / k.fy) + f;
+      double best = 1e9;
+      std::uint16_t label = 0;
+      Rgb8 colour{120, 100, 80};
+      if (dir.z() < 0) {
+        const double t = -eye.z() / dir.z();
+        const Eigen::Vector3d p = eye + t * dir;
+        if (std::abs(p.x()) < 1.0 && p.y() > 0 && p.y() < 2.5) {
+          best = t;
+          label = 1;
+        }
+      }
+      for (const Box& b : boxes) {
+        double t0 = 0, t1 = 1e9;
+        bool hit = true;
+        for (int a = 0; a < 3 && hit; ++a) {
+          if (std::abs(dir(a)) < 1e-12) {
+            hit = eye(a) >= b.lo(a) && eye(a) <= b.hi(a);
+            continue;
+          }
+          double ta = (b.lo(a) - eye(a)) / dir(a), tb = (b.hi(a) - eye(a)) / dir(a);
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+          hit = t0 <= t1;
+        }
+        if (hit && t0 < best) {
+          best = t0;
+          label = b.label;
+          colour = b.colour;
+        }
+      }
+      const auto i = static_cast<std::size_t>(v * 640 + u);
+      if (label != 0) {
+        depth[i] = static_cast<float>(best) + noise(rng);  // camera z = t (dir has unit f part)
+        truth[i] = label;
+        rgb[i] = colour;
+      }
+    }
+  }
+  Rendered out{DepthImage(640, 480, std::move(depth)), RgbImage(640, 480, std::move(rgb)),
+               LabelImage(640, 480, std::move(truth)), Eigen::Vector3d::Zero()};
+  // World up in the camera frame (x = r, y = down, z = f).
+  out.up_in_camera = Eigen::Vector3d(r.z(), down.z(), f.z());
+  return out;
+}
+
+Intrinsics vga() { return Intrinsics{525.0, 525.0, 319.5, 239.5, 640, 480}; }
+
+std::vector<Box> stacked_scene() {
+  return {{{-0.10, 0.90, 0.0}, {0.10, 1.10, 0.10}, 20, {200, 40, 40}},
+          {{-0.05, 0.95, 0.10}, {0.05, 1.05, 0.25}, 30, {40, 200, 40}},
+          {{0.25, 0.90, 0.0}, {0.35, 1.00, 0.15}, 40, {40, 40, 200}}};
+}
+
+// A box standing on a box is two regions, the table is a plane, gravity points down.
+TEST(Segmenter, SplitsABoxStandingOnABox) {
+  const Rendered s = render(stacked_scene(), vga());
+  const Segmenter seg(Calibration::registered(vga(), "test"));
+  const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
+  const Segmentation out = seg.segment(d, s.rgb);
+  const auto scores = score_osd_objects(s.truth, out.labels);
+  ASSERT_EQ(scores.size(), 3u);
+  for (const ObjectScore& o : scores) {
+    EXPECT_GT(o.best_iou, 0.85) << "object " << o.object;
+    EXPECT_FALSE(o.under) << "object " << o.object;
+    EXPECT_FALSE(o.over) << "object " << o.object;
+  }
+  // Every plane region lies on the table; the largest has the table's normal.
+  const Region* largest = nullptr;
+  for (const Region& r : out.regions) {
+    if (r.kind != RegionKind::kPlane) continue;
+    std::size_t on_table = 0;
+    for (std::size_t i = 0; i < out.labels.size(); ++i) {
+      on_table += out.labels.data()[i] == r.id && s.truth.data()[i] == 1;
+    }
+    EXPECT_GT(static_cast<double>(on_table), 0.95 * static_cast<double>(r.pixels))
+        << r.id << " centroid " << r.centroid.transpose() << " min " << r.box_min.transpose()
+        << " max " << r.box_max.transpose() << " n " << r.normal.transpose();
+    if (!largest || r.pixels > largest->pixels) largest = &r;
+  }
+  ASSERT_NE(largest, nullptr);
+  EXPECT_GT(largest->normal.dot(s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
+  ASSERT_TRUE(out.gravity.has_value());
+  EXPECT_GT(out.gravity->dot(-s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
+}
+
+// Region statistics: pixel counts add up and 3D boxes contain the centroids.
+TEST(Segmenter, RegionStatisticsAreConsistent) {
+  const Rendered s = render(stacked_scene(), vga());
+  const Segmenter seg(Calibration::registered(vga(), "test"));
+  const Segmentation out = seg.segment(seg.depth_stage().process(s.depth, s.rgb), s.rgb);
+  std::size_t labelled = 0;
+  for (std::uint16_t l : out.labels.pixels()) labelled += l != 0;
+  std::size_t sum = 0;
+  for (const Region& r : out.regions) {
+    sum += r.pixels;
+    EXPECT_TRUE((r.centroid.array() >= r.box_min.array() - 1e-9).all());
+    EXPECT_TRUE((r.centroid.array() <= r.box_max.array() + 1e-9).all());
+    EXPECT_NE(out.find(r.id), nullptr);
+  }
+  EXPECT_EQ(sum, labelled);
+  EXPECT_EQ(out.find(60000), nullptr);
+}
+
+// Unchanged frame: the incremental call returns the same labels and ids. A change over one
+// object keeps every region it does not touch, pixel for pixel.
+TEST(Segmenter, IncrementalKeepsUntouchedRegionsAndIds) {
+  const Rendered s = render(stacked_scene(), vga());
+  FrameData fd;
+  fd.metric_depth = s.depth;
+  fd.rgb = s.rgb;
+  const Frame frame(fd);
+  const Segmenter seg(Calibration::registered(vga(), "test"));
+  const Segmentation first = seg.segment(frame);
+  const Segmentation same =
+      seg.segment_incremental(frame, first, MaskImage::filled(640, 480, 0));
+  EXPECT_EQ(same.labels, first.labels);
+  ASSERT_EQ(same.regions.size(), first.regions.size());
+
+  // Mark the separate box (truth 40) as changed.
+  std::vector<std::uint8_t> mask(640 * 480, 0);
+  std::uint16_t changed_id = 0;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (s.truth.data()[i] == 40) {
+      mask[i] = 1;
+      changed_id = first.labels.data()[i];
+    }
+  }
+  ASSERT_NE(changed_id, 0);
+  const Segmentation next = seg.segment_incremental(frame, first, MaskImage(640, 480, mask));
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    const std::uint16_t l = first.labels.data()[i];
+    if (l != 0 && l != changed_id && s.truth.data()[i] != 1) {
+      ASSERT_EQ(next.labels.data()[i], l) << "pixel " << i;
+    }
+  }
+}
+
+// OSD scenes of every category against PCL's organised planes + connected components, in the
+// same run: the segmenter must reach a sane floor and beat PCL on mean IoU and on IoU >= 0.5.
+TEST(Segmenter, BeatsPclOrganisedPipelineOnOsdScenes) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
+  std::vector<ObjectScore> ours, pcl;
+  for (const char* name : {"learn3.pcd", "learn20.pcd", "learn22.pcd", "learn29.pcd", "learn36.pcd",
+                           "learn40.pcd"}) {
+    auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + name));
+    const Frame f = *rec->next();
+    const Segmenter seg(rec->info().calibration);
+    const auto s = score_osd_objects(*f.labels(), seg.segment(f).labels);
+    ours.insert(ours.end(), s.begin(), s.end());
+    const Cloud cloud = depth_to_cloud(*f.metric_depth(), rec->info().calibration.rgb);
+    const auto p = score_osd_objects(*f.labels(), pcl_planes_connected_components(cloud, *f.rgb()));
+    pcl.insert(pcl.end(), p.begin(), p.end());
+  }
+  const ScoreSummary a = summarise(ours), b = summarise(pcl);
+  std::printf("ours: mean IoU %.3f, IoU>=.5 %.3f, under %.3f; PCL OCC: %.3f, %.3f, %.3f\n",
+              a.mean_iou, a.iou50, a.under, b.mean_iou, b.iou50, b.under);
+  EXPECT_GE(a.objects, 10u);
+  EXPECT_GT(a.mean_iou, 0.8);
+  EXPECT_GT(a.iou50, 0.9);
+  EXPECT_GT(a.mean_iou, b.mean_iou);
+  EXPECT_GE(a.iou50, b.iou50);
+  EXPECT_LE(a.under, b.under);
+}
+
+// learn20 (a box standing on a flat box): both boxes are found, each with IoU >= 0.5.
+TEST(Segmenter, SplitsStackedBoxesInOsdLearn20) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
+  auto rec = open_pcd(testing::real_data("osd-learn/learn20.pcd"));
+  const Frame f = *rec->next();
+  const Segmenter seg(rec->info().calibration);
+  const auto s = score_osd_objects(*f.labels(), seg.segment(f).labels);
+  ASSERT_EQ(s.size(), 2u);
+  for (const ObjectScore& o : s) {
+    EXPECT_GE(o.best_iou, 0.5) << "object " << o.object;
+    EXPECT_FALSE(o.under) << "object " << o.object;
+  }
+}
+
+}  // namespace
+}  // namespace unstack
