@@ -42,7 +42,7 @@ nlohmann::json state_json(const Scene& s) {
     if (!a.present) continue;
     nlohmann::json row = nlohmann::json::array();
     for (const auto& b : s.objects) {
-      if (b.present) row.push_back(static_cast<int>(support_class(links, a.id, b.id)));
+      if (b.present) row.push_back(support_code(support_class(links, a.id, b.id)));
     }
     m.push_back(row);
   }

@@ -72,18 +72,18 @@ const char* to_string(ObjectKind k) {
   return "?";
 }
 
-const char* to_string(SupportType t) {
+int support_code(SupportType t) noexcept {
   switch (t) {
     case SupportType::kNone:
-      return "none";
+      return 0;
     case SupportType::kBelow:
-      return "below";
+      return 1;
     case SupportType::kSide:
-      return "side";
+      return 2;
     case SupportType::kContain:
-      return "contain";
+      return 3;
   }
-  return "?";
+  return 0;
 }
 
 const char* to_string(SceneKind k) {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "unstack/core/image.hpp"
+#include "unstack/support/relations.hpp"
 
 namespace unstack::synth {
 
@@ -75,9 +76,12 @@ struct SceneObject {
   bool present = true;
 };
 
-/// Support classes of an ordered pair (A, B): how B supports A. Numbered as in the ground-truth
-/// JSON.
-enum class SupportType : std::uint8_t { kNone = 0, kBelow = 1, kSide = 2, kContain = 3 };
+/// Support classes of an ordered pair (A, B): how B supports A. The one enum the whole project
+/// uses (support/relations.hpp); the ground-truth JSON's numeric codes are support_code() below.
+using support::SupportType;
+using support::to_string;
+/// The ground-truth JSON's code for a support class: 0 none, 1 below, 2 side, 3 contain.
+[[nodiscard]] int support_code(SupportType t) noexcept;
 
 /// "`supporter` supports `supported`": recorded by the construction, never inferred.
 struct SupportLink {
@@ -105,7 +109,6 @@ struct Scene {
 const char* to_string(Shape s);
 const char* to_string(StructureClass s);
 const char* to_string(ObjectKind k);
-const char* to_string(SupportType t);
 const char* to_string(SceneKind k);
 /// Parses "stack", "side", "contain", "mixed", "sequence"; nothing otherwise.
 std::optional<SceneKind> parse_scene_kind(const std::string& name);
