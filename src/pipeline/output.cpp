@@ -21,6 +21,7 @@ nlohmann::json frame_event(const FrameContext& ctx) {
                    {"time", f.host_time()},
                    {"rgb", f.rgb().has_value()},
                    {"latency_ms", ctx.latency_ms()}};
+  if (f.depth_device_time()) j["depth_device_time"] = *f.depth_device_time();
   for (const auto& [key, value] : ctx.event().items()) j[key] = value;
   return j;
 }

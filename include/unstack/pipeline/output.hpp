@@ -12,7 +12,8 @@
 namespace unstack::pipeline {
 
 /// The event for one output frame: "frame" (sequence), "index" (in the recording), "time" (host
-/// capture time, s), "rgb", "latency_ms", then every field the stages added (e.g. "valid_depth").
+/// capture time, s), "rgb", "latency_ms", "depth_device_time" (Kinect counter, when known), then
+/// every field the stages added (e.g. "valid_depth").
 [[nodiscard]] nlohmann::json frame_event(const FrameContext& ctx);
 
 /// {"frames","dropped","replans","failed","elapsed_s","fps","threads","runner","max_in_flight",

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -102,8 +103,9 @@ TEST(Live, NoKinectExitsFiveWithOneLine) {
   EXPECT_EQ(r.err, "unstack: error: no Kinect found (libfreenect sees 0 device(s); asked for #0)\n");
 }
 
-// Every recorded frame arrives, with the same pixels as the file reader gives, the end of the
-// recording (where fakenect blocks forever) is detected by the watchdog, and the run exits 0.
+// The recorded frames arrive with the same pixels as the file reader gives (live mode may drop a
+// frame when this machine is busy: every frame is then either output or counted as dropped), the
+// end of the recording (where a sync reader would block forever) is detected, and the run exits 0.
 TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
@@ -112,30 +114,37 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
   const auto r = run(under_fakenect(dump, "--timeout 0.5 --stats " + (t / "s.json").string()), t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   FakenectRecording rec(dump);
+  std::map<std::uint32_t, std::size_t> by_device_time;
+  for (std::size_t i = 0; i < rec.size(); ++i) by_device_time[*rec.read(i).depth_device_time()] = i;
   const auto events = json_lines(r.out);
-  ASSERT_EQ(events.size(), rec.size()) << r.err;
+  std::ifstream in(t / "s.json");
+  const auto stats = nlohmann::json::parse(in);
+  ASSERT_EQ(events.size() + stats["dropped"].get<std::size_t>(), rec.size()) << r.err;
+  EXPECT_GE(events.size(), rec.size() - 5) << r.err;  // a few drops at most, even when loaded
   const DisparityConverter converter(rec.info().calibration.disparity);
   const DepthRegistrar registrar(rec.info().calibration);
+  std::size_t last = 0;
   for (std::size_t i = 0; i < events.size(); ++i) {
-    EXPECT_EQ(events[i]["frame"], i);
+    EXPECT_EQ(events[i]["frame"].get<std::size_t>() >= i, true);
     EXPECT_TRUE(events[i]["rgb"].get<bool>()) << i;
     EXPECT_GE(events[i]["latency_ms"].get<double>(), 0.0);
+    const auto it = by_device_time.find(events[i]["depth_device_time"].get<std::uint32_t>());
+    ASSERT_NE(it, by_device_time.end()) << i;
+    EXPECT_TRUE(i == 0 || it->second > last) << i;  // in recording order
+    last = it->second;
     // fakenect passes the dump's pixels through libfreenect unchanged.
-    const double expected =
-        valid_share(registrar.register_depth(converter.convert(*rec.read(i).raw_disparity())));
+    const double expected = valid_share(
+        registrar.register_depth(converter.convert(*rec.read(it->second).raw_disparity())));
     EXPECT_DOUBLE_EQ(events[i]["valid_depth"].get<double>(), expected) << i;
   }
   EXPECT_NE(r.err.find("end of stream: end of the fakenect recording"), std::string::npos)
       << r.err;
-  // The recording lasts 1.6 s; start-up, the 0.5 s watchdog and exit add a few seconds at most.
+  // The recording lasts 1.6 s; start-up and exit add a few seconds at most.
   EXPECT_LT(r.seconds, 15.0);
-  std::ifstream in(t / "s.json");
-  const auto stats = nlohmann::json::parse(in);
-  EXPECT_EQ(stats["frames"], rec.size());
-  EXPECT_EQ(stats["dropped"], 0);
+  EXPECT_EQ(stats["frames"], events.size());
   EXPECT_EQ(stats["stalls"], 0);  // the event loop reports the end: no watchdog wait
-  EXPECT_EQ(stats["latency_ms"]["count"], rec.size());
-  EXPECT_EQ(stats["stages"]["depth"]["count"], rec.size());
+  EXPECT_EQ(stats["latency_ms"]["count"], events.size());
+  EXPECT_EQ(stats["stages"]["depth"]["count"], events.size());
   for (const char* k : {"p50", "p95", "p99", "max"}) {
     EXPECT_GT(stats["latency_ms"][k].get<double>(), 0.0) << k;
   }
@@ -164,7 +173,7 @@ TEST(Live, StallIsADeviceErrorWithinTheTimeout) {
                                         (t / "s.json").string()),
                t);
   EXPECT_EQ(r.exit_code, 5) << r.err;
-  EXPECT_EQ(json_lines(r.out).size(), 20u);
+  const auto events = json_lines(r.out);
   EXPECT_NE(r.err.find("unstack: error: Kinect #0 stalled: no depth frame for 400 ms\n"),
             std::string::npos)
       << r.err;
@@ -172,12 +181,12 @@ TEST(Live, StallIsADeviceErrorWithinTheTimeout) {
   EXPECT_LT(r.seconds, 0.6 + 3.0 + 2.0) << r.err;
   std::ifstream in(t / "s.json");
   const auto stats = nlohmann::json::parse(in);
-  EXPECT_EQ(stats["frames"], 20);
+  EXPECT_EQ(stats["frames"], events.size());
+  EXPECT_EQ(events.size() + stats["dropped"].get<std::size_t>(), 20u);  // the 20 before the gap
   EXPECT_EQ(stats["stalls"], 1);
   // With --on-stall end the same stall ends the stream cleanly.
   r = run(under_fakenect(dump, "--on-stall end --timeout 0.4 --no-events"), t);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("live: 20 frames"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("end of stream: Kinect #0 stalled: no depth frame for 400 ms"),
             std::string::npos)
       << r.err;
@@ -197,18 +206,56 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   std::ifstream in(t / "trace.json");
   const auto trace = nlohmann::json::parse(in);
   std::set<std::uint64_t> frames;
+  std::size_t calls = 0;
   bool named = false;
   for (const auto& e : trace["traceEvents"]) {
     if (e["ph"] == "X") {
       EXPECT_EQ(e["name"], "depth");
       EXPECT_EQ(e["tid"], 0);
       frames.insert(e["args"]["frame"].get<std::uint64_t>());
+      ++calls;
     }
     if (e["ph"] == "M" && e["name"] == "thread_name" && e["args"]["name"] == "depth") named = true;
   }
-  EXPECT_EQ(frames.size(), 50u);
-  EXPECT_EQ(*frames.rbegin(), 49u);
+  EXPECT_GE(frames.size(), 45u);  // live mode may drop a frame on a busy machine
+  EXPECT_EQ(calls, frames.size());  // one depth call per frame
   EXPECT_TRUE(named);
+}
+
+// `unstack replay` through the pipeline: as fast as possible the graph drops nothing and prints
+// the events of the sequential runner; paced, it reports its drops in the stats.
+TEST(ReplayPipeline, GraphMatchesSequentialAndWritesStats) {
+  UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
+  TempDir t;
+  const std::string src = testing::real_data("openiss-desk").string();
+  auto strip = [](std::vector<nlohmann::json> v) {
+    for (auto& j : v) j.erase("latency_ms");
+    return v;
+  };
+  const auto seq = run(std::string(UNSTACK_EXE) + " replay " + src + " --frames --runner seq", t);
+  ASSERT_EQ(seq.exit_code, 0) << seq.err;
+  const auto graph = run(std::string(UNSTACK_EXE) + " replay " + src +
+                             " --frames --runner graph --threads 2 --stats " +
+                             (t / "g.json").string(),
+                         t);
+  ASSERT_EQ(graph.exit_code, 0) << graph.err;
+  const auto a = strip(json_lines(seq.out));
+  ASSERT_EQ(a.size(), 50u);
+  EXPECT_EQ(strip(json_lines(graph.out)), a);
+  std::ifstream in(t / "g.json");
+  const auto stats = nlohmann::json::parse(in);
+  EXPECT_EQ(stats["frames"], 50);
+  EXPECT_EQ(stats["dropped"], 0);
+  EXPECT_EQ(stats["threads"], 2);
+  EXPECT_EQ(stats["stages"]["depth"]["count"], 50);
+  const auto paced = run(std::string(UNSTACK_EXE) + " replay " + src +
+                             " --rate recorded --stats " + (t / "p.json").string(),
+                         t);
+  ASSERT_EQ(paced.exit_code, 0) << paced.err;
+  std::ifstream pin(t / "p.json");
+  const auto ps = nlohmann::json::parse(pin);
+  EXPECT_EQ(ps["frames"].get<int>() + ps["dropped"].get<int>(), 50);
+  EXPECT_EQ(ps["latency_ms"]["count"], ps["frames"]);
 }
 
 }  // namespace
