@@ -290,6 +290,13 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
     cv.notify_all();
   }
   arena.execute([&] { graph->wait_for_all(); });
+  {
+    // Every admitted frame has passed the sink (wait_for_all says so). Observing that through
+    // `mu` as well makes the sink's writes to `r` visible to this thread in a way ThreadSanitizer
+    // can see (Debian's libtbb is not instrumented). Bounded: it is already true.
+    std::unique_lock lock(mu);
+    for (int i = 0; i < 100 && completions.load() != admitted; ++i) cv.wait_for(lock, 10ms);
+  }
   reader.join();
   nodes.clear();
   graph.reset();

@@ -21,7 +21,9 @@ using namespace std::chrono_literals;
 /// Frames with seeded random 11-bit disparity (some invalid), optionally paced.
 class FakeSource final : public FrameSource {
  public:
-  FakeSource(std::size_t n, std::chrono::microseconds period = 0us) : n_(n), period_(period) {
+  /// `w` x `h`: tiny frames make a source far faster than any stage (tests of drops, bounds).
+  FakeSource(std::size_t n, std::chrono::microseconds period = 0us, int w = 640, int h = 480)
+      : n_(n), period_(period), w_(w), h_(h) {
     info_.kind = "test";
     info_.calibration = Calibration::nyu_default();
   }
@@ -31,7 +33,7 @@ class FakeSource final : public FrameSource {
     if (period_.count() > 0) std::this_thread::sleep_for(period_);
     std::mt19937 rng(static_cast<unsigned>(1000 + i_));
     std::uniform_int_distribution<int> raw(500, 1100);
-    std::vector<std::uint16_t> px(640 * 480);
+    std::vector<std::uint16_t> px(static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_));
     const int invalid_every = 2 + static_cast<int>(i_ % 7);
     for (std::size_t k = 0; k < px.size(); ++k) {
       px[k] = static_cast<int>(k) % invalid_every == 0 ? 2047 : static_cast<std::uint16_t>(raw(rng));
@@ -39,7 +41,7 @@ class FakeSource final : public FrameSource {
     FrameData d;
     d.sequence = i_;
     d.host_time = 1000.0 + static_cast<double>(i_) / 30.0;
-    d.raw_disparity = DisparityImage(640, 480, std::move(px));
+    d.raw_disparity = DisparityImage(w_, h_, std::move(px));
     d.origin.index = static_cast<std::int64_t>(i_);
     ++i_;
     return Frame(std::move(d));
@@ -49,6 +51,7 @@ class FakeSource final : public FrameSource {
   SourceInfo info_;
   std::size_t n_, i_ = 0;
   std::chrono::microseconds period_;
+  int w_, h_;
 };
 
 /// Stateless; sleeps a frame-dependent time so that parallel calls finish out of order.
@@ -172,7 +175,7 @@ TEST(Pipeline, GraphGivesTheSequentialOutputs) {
 
 // The limiter bounds frames between admission and output, and the bound is reached.
 TEST(Pipeline, FramesInFlightAreBounded) {
-  FakeSource src(24);
+  FakeSource src(24, 0us, 8, 8);
   std::atomic<int> inside{0};
   std::atomic<int> peak{0};
   Pipeline p;
@@ -197,7 +200,7 @@ TEST(Pipeline, FramesInFlightAreBounded) {
 TEST(Pipeline, LiveModeDropsOldestAndCountsDrops) {
   constexpr std::size_t kFrames = 30;
   for (bool drop : {true, false}) {
-    FakeSource src(kFrames, 2ms);
+    FakeSource src(kFrames, 2ms, 8, 8);
     Pipeline p;
     p.add(SerialSlowStage{12ms});
     RunOptions o;
