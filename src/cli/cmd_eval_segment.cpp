@@ -1,14 +1,13 @@
 // unstack eval-segment SOURCE: scores the segmenter and PCL's pipelines against the instance
 // labels of a labelled recording (OSD convention, unstack/segment/evaluation.hpp), per category
 // and overall, with the time each method took. docs/SEGMENTATION.md describes the figures.
-#include <nlohmann/json.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
@@ -35,12 +34,18 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
   if (eq == std::string::npos) throw std::invalid_argument("--set expects NAME=VALUE: " + kv);
   const std::string k = kv.substr(0, eq);
   const double v = std::stod(kv.substr(eq + 1));
-  std::map<std::string, double*> d = {
-      {"depth_abs", &c.depth_abs}, {"depth_rel", &c.depth_rel},
-      {"smooth_angle_deg", &c.smooth_angle_deg}, {"crease_angle_deg", &c.crease_angle_deg},
-      {"flat_angle_deg", &c.flat_angle_deg}, {"concave_tolerance_deg", &c.concave_tolerance_deg},
-      {"min_contact", &c.min_contact}, {"planar_rms", &c.planar_rms}, {"enclosed_share", &c.enclosed_share}, {"plane_distance", &c.plane_distance},
-      {"plane_angle_deg", &c.plane_angle_deg}, {"sigma_colour", &c.depth.sigma_colour}};
+  std::map<std::string, double*> d = {{"depth_abs", &c.depth_abs},
+                                      {"depth_rel", &c.depth_rel},
+                                      {"smooth_angle_deg", &c.smooth_angle_deg},
+                                      {"crease_angle_deg", &c.crease_angle_deg},
+                                      {"flat_angle_deg", &c.flat_angle_deg},
+                                      {"concave_tolerance_deg", &c.concave_tolerance_deg},
+                                      {"min_contact", &c.min_contact},
+                                      {"planar_rms", &c.planar_rms},
+                                      {"enclosed_share", &c.enclosed_share},
+                                      {"plane_distance", &c.plane_distance},
+                                      {"plane_angle_deg", &c.plane_angle_deg},
+                                      {"sigma_colour", &c.depth.sigma_colour}};
   if (auto it = d.find(k); it != d.end()) {
     *it->second = v;
   } else if (k == "crease_baseline") {
@@ -131,7 +136,7 @@ int run_eval(const EvalOptions& o) {
       overall.insert(overall.end(), s.begin(), s.end());
       const ScoreSummary sum = summarise(s);
       jf[m] = {{"mean_iou", sum.mean_iou}, {"objects", sum.objects}, {"iou50", sum.iou50},
-               {"over", sum.over}, {"under", sum.under}, {"ms", dt}};
+               {"over", sum.over},         {"under", sum.under},     {"ms", dt}};
     }
     per_frame.push_back(jf);
   }
@@ -143,11 +148,13 @@ int run_eval(const EvalOptions& o) {
   std::printf("%-20s %-10s %7s %8s %7s %7s %7s %7s %9s\n", "method", "category", "objects",
               "meanIoU", "IoU>=.5", "IoU>=.8", "over", "under", "ms/frame");
   for (const std::string& m : methods) {
-    for (const std::string cat : {"boxes", "stacked", "occluded", "cylinders", "other", "overall"}) {
+    for (const std::string cat :
+         {"boxes", "stacked", "occluded", "cylinders", "other", "overall"}) {
       const auto it = scores[m].find(cat);
       if (it == scores[m].end()) continue;
       const ScoreSummary s = summarise(it->second);
-      const double ms = per_frame.empty() ? 0.0 : time_ms[m] / static_cast<double>(per_frame.size());
+      const double ms =
+          per_frame.empty() ? 0.0 : time_ms[m] / static_cast<double>(per_frame.size());
       std::printf("%-20s %-10s %7zu %8.3f %7.3f %7.3f %7.3f %7.3f %9.1f\n", m.c_str(), cat.c_str(),
                   s.objects, s.mean_iou, s.iou50, s.iou80, s.over, s.under,
                   cat == "overall" ? ms : 0.0);
@@ -169,18 +176,17 @@ int run_eval(const EvalOptions& o) {
 // Registered by hand: the command's name has a hyphen, which UNSTACK_COMMAND cannot spell.
 const bool eval_segment_registered = register_command(
     {"eval-segment", "Score segmentation (ours and PCL's) against instance labels",
-                [](CLI::App& app) {
-                  auto o = std::make_shared<EvalOptions>();
-                  add_source_options(app, o->source);
-                  app.add_option("--frames", o->frames, "Frame indices to score (default: all)");
-                  app.add_flag("--pcl,!--no-pcl", o->pcl, "Also run PCL's pipelines (default on)");
-                  app.add_option("--json", o->json, "Write the figures as JSON to this file");
-                  app.add_option("--depth-filter", o->filter,
-                                 "Depth stage filter: none, box, joint-bilateral, guided, fgs");
-                  app.add_option("--set", o->set,
-                                 "NAME=VALUE segmenter parameter override (repeatable)");
-                  return [o] { return run_eval(*o); };
-                }});
+     [](CLI::App& app) {
+       auto o = std::make_shared<EvalOptions>();
+       add_source_options(app, o->source);
+       app.add_option("--frames", o->frames, "Frame indices to score (default: all)");
+       app.add_flag("--pcl,!--no-pcl", o->pcl, "Also run PCL's pipelines (default on)");
+       app.add_option("--json", o->json, "Write the figures as JSON to this file");
+       app.add_option("--depth-filter", o->filter,
+                      "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+       app.add_option("--set", o->set, "NAME=VALUE segmenter parameter override (repeatable)");
+       return [o] { return run_eval(*o); };
+     }});
 
 }  // namespace
 }  // namespace unstack::cli

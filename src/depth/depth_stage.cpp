@@ -1,13 +1,12 @@
 #include "unstack/depth/depth_stage.hpp"
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc.hpp>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -39,11 +38,16 @@ double spread_limit(const DepthStageConfig& c, double z) {
 
 std::string to_string(DepthFilter filter) {
   switch (filter) {
-    case DepthFilter::kNone: return "none";
-    case DepthFilter::kBox: return "box";
-    case DepthFilter::kJointBilateral: return "joint-bilateral";
-    case DepthFilter::kGuided: return "guided";
-    case DepthFilter::kFastGlobalSmoother: return "fgs";
+    case DepthFilter::kNone:
+      return "none";
+    case DepthFilter::kBox:
+      return "box";
+    case DepthFilter::kJointBilateral:
+      return "joint-bilateral";
+    case DepthFilter::kGuided:
+      return "guided";
+    case DepthFilter::kFastGlobalSmoother:
+      return "fgs";
   }
   return "?";
 }
@@ -127,8 +131,8 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     const float* mx = dmax.ptr<float>(y);
     const float* mn = dmin.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(w) +
-                            static_cast<std::size_t>(x);
+      const std::size_t i =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
       const float z = dr[x];
       const float wsum = o[x][1];
       const float est = wsum > 1e-6f ? o[x][0] / wsum : 0.0f;

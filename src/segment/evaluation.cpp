@@ -30,15 +30,16 @@ std::vector<ObjectScore> score_osd_objects(const LabelImage& truth, const LabelI
     std::vector<std::size_t> covers;
     for (auto it = inter.lower_bound({g, 0}); it != inter.end() && it->first.first == g; ++it) {
       const std::size_t k = it->second;
-      const double iou = static_cast<double>(k) /
-                         static_cast<double>(area + pred_area[it->first.second] - k);
+      const double iou =
+          static_cast<double>(k) / static_cast<double>(area + pred_area[it->first.second] - k);
       if (iou > s.best_iou) {
         s.best_iou = iou;
         best = it->first.second;
       }
     }
     for (auto it = inter.lower_bound({g, 0}); it != inter.end() && it->first.first == g; ++it) {
-      if (it->first.second != best && static_cast<double>(it->second) >= 0.2 * static_cast<double>(area)) {
+      if (it->first.second != best &&
+          static_cast<double>(it->second) >= 0.2 * static_cast<double>(area)) {
         s.over = true;
       }
     }
@@ -46,7 +47,8 @@ std::vector<ObjectScore> score_osd_objects(const LabelImage& truth, const LabelI
       for (const auto& [h, harea] : gt_area) {
         if (h == g) continue;
         const auto it = inter.find({h, best});
-        if (it != inter.end() && static_cast<double>(it->second) >= 0.2 * static_cast<double>(harea)) {
+        if (it != inter.end() &&
+            static_cast<double>(it->second) >= 0.2 * static_cast<double>(harea)) {
           s.under = true;
         }
       }

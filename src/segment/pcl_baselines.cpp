@@ -153,7 +153,8 @@ LabelImage pcl_supervoxel_lccp(const Cloud& cloud, const RgbImage& rgb) {
     const std::uint32_t l = labelled->points[k].label;
     if (l == 0) continue;
     auto [it, fresh] = compact.try_emplace(l, static_cast<std::uint16_t>(0));
-    if (fresh) it->second = static_cast<std::uint16_t>(std::min<std::size_t>(compact.size(), 65535));
+    if (fresh)
+      it->second = static_cast<std::uint16_t>(std::min<std::size_t>(compact.size(), 65535));
     out[index[k]] = it->second;
   }
   return LabelImage(cloud.width(), cloud.height(), std::move(out));

@@ -2,12 +2,11 @@
 // (docs/SEGMENTATION.md).
 #include "unstack/segment/segmentation_io.hpp"
 
+#include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <cstdio>
-#include <fstream>
 
 #include "unstack/core/error.hpp"
 
@@ -18,7 +17,8 @@ namespace {
 cv::Vec3b colour_of(std::uint16_t id) {
   // A fixed hash: the same id has the same colour in every frame.
   const std::uint32_t h = id * 2654435761u;
-  return {static_cast<std::uint8_t>(64 + (h & 0xbf)), static_cast<std::uint8_t>(64 + ((h >> 8) & 0xbf)),
+  return {static_cast<std::uint8_t>(64 + (h & 0xbf)),
+          static_cast<std::uint8_t>(64 + ((h >> 8) & 0xbf)),
           static_cast<std::uint8_t>(64 + ((h >> 16) & 0xbf))};
 }
 
@@ -45,8 +45,8 @@ void write_segmentation(const std::filesystem::path& dir, std::size_t n, const F
       const std::uint16_t l = s.labels.at(x, y);
       if (l == 0) continue;
       auto& px = overlay.at<cv::Vec3b>(y, x);
-      const bool edge = (x + 1 < w && s.labels.at(x + 1, y) != l) ||
-                        (y + 1 < h && s.labels.at(x, y + 1) != l);
+      const bool edge =
+          (x + 1 < w && s.labels.at(x + 1, y) != l) || (y + 1 < h && s.labels.at(x, y + 1) != l);
       if (edge) {
         px = {255, 255, 255};
         continue;
@@ -86,6 +86,5 @@ void write_segmentation(const std::filesystem::path& dir, std::size_t n, const F
   out << j.dump(2) << "\n";
   if (!out) throw InputError(json_path.string(), "cannot write");
 }
-
 
 }  // namespace unstack

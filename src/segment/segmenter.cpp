@@ -286,7 +286,8 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     const PatchStats& st = stats[p];
     if (st.pixels < c.min_patch_pixels) continue;
     const Eigen::Vector3d mean = st.centroid();
-    const Eigen::Matrix3d cov = st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
+    const Eigen::Matrix3d cov =
+        st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     const double rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
     planar[p] = rms < c.planar_rms + 1.5 * kinect_sigma_z(mean.z()) ? 1 : 0;
@@ -340,8 +341,8 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
   for (const Candidate& m : merges) {
     std::uint32_t ga = groups.find(m.a), gb = groups.find(m.b);
     if (ga == gb) continue;
-    const bool tiny = stats[m.a].pixels < c.min_patch_pixels ||
-                      stats[m.b].pixels < c.min_patch_pixels;
+    const bool tiny =
+        stats[m.a].pixels < c.min_patch_pixels || stats[m.b].pixels < c.min_patch_pixels;
     if (!tiny) {
       bool conflict = false;
       const auto& small = members[ga].size() < members[gb].size() ? members[ga] : members[gb];
@@ -397,7 +398,8 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     if (s.pixels == 0) continue;
     // A small piece of the dominant plane cut off from the table (the floor of a bowl, a flat
     // lid level with the table) is an object surface, not a plane.
-    bool is_plane = gplane[g] != 0 && static_cast<double>(s.pixels) >= 0.05 * static_cast<double>(largest_plane);
+    bool is_plane = gplane[g] != 0 &&
+                    static_cast<double>(s.pixels) >= 0.05 * static_cast<double>(largest_plane);
     Eigen::Vector3d normal = s.normal();
     if (!is_plane && s.pixels >= c.min_region_pixels) {
       // A large planar group (a wall, another table) is a plane too.
@@ -407,8 +409,9 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
       const double rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
       const double extent = (s.hi - s.lo).norm();
-      const bool big = extent > c.plane_extent ||
-                       static_cast<double>(s.pixels) > c.plane_share * static_cast<double>(valid_pixels);
+      const bool big =
+          extent > c.plane_extent ||
+          static_cast<double>(s.pixels) > c.plane_share * static_cast<double>(valid_pixels);
       if (big && rms < c.plane_rms + 2.0 * kinect_sigma_z(mean.z())) {
         is_plane = true;
         normal = es.eigenvectors().col(0);
@@ -439,8 +442,8 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
       for (int x = 1; x + 1 < w; ++x) {
         const std::size_t i = at(x, y);
         if (labels[i] != 0 || !P[i].valid()) continue;
-        for (std::size_t j : {i - 1, i + 1, i - static_cast<std::size_t>(w),
-                              i + static_cast<std::size_t>(w)}) {
+        for (std::size_t j :
+             {i - 1, i + 1, i - static_cast<std::size_t>(w), i + static_cast<std::size_t>(w)}) {
           if (labels[j] != 0 && depth_ok(P[i], P[j])) {
             next[i] = labels[j];
             break;
@@ -458,23 +461,31 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
   std::iota(label_map.begin(), label_map.end(), std::uint16_t{0});
   {
     std::unordered_map<std::uint32_t, std::size_t> border;  // (l << 16 | m) -> pairs
+    std::unordered_map<std::uint32_t, std::size_t> behind;  // pairs where l is farther than m
     std::vector<std::size_t> total(outs.size() + 1, 0);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
-        const std::uint16_t l = labels[at(x, y)];
-        auto count = [&](std::uint16_t a, std::uint16_t b) {
+        const std::size_t i = at(x, y);
+        const std::uint16_t l = labels[i];
+        auto count = [&](std::size_t j) {
+          const std::uint16_t a = l, b = labels[j];
           if (a == b) return;
+          const bool both = a && b && P[i].valid() && P[j].valid();
           if (a) {
             ++total[a];
             ++border[(std::uint32_t{a} << 16) | b];
+            if (both && P[i].z > P[j].z && !depth_ok(P[i], P[j]))
+              ++behind[(std::uint32_t{a} << 16) | b];
           }
           if (b) {
             ++total[b];
             ++border[(std::uint32_t{b} << 16) | a];
+            if (both && P[j].z > P[i].z && !depth_ok(P[i], P[j]))
+              ++behind[(std::uint32_t{b} << 16) | a];
           }
         };
-        if (x + 1 < w) count(l, labels[at(x + 1, y)]);
-        if (y + 1 < h) count(l, labels[at(x, y + 1)]);
+        if (x + 1 < w) count(i + 1);
+        if (y + 1 < h) count(i + static_cast<std::size_t>(w));
       }
     }
     // Smallest first, so a region enclosed in an enclosed region ends in the outermost one.
@@ -482,16 +493,23 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
     for (std::size_t k = 0; k < outs.size(); ++k) {
       if (!outs[k].plane) order.push_back(static_cast<std::uint16_t>(k + 1));
     }
-    std::sort(order.begin(), order.end(),
-              [&](std::uint16_t a, std::uint16_t b) { return outs[a - 1u].pixels < outs[b - 1u].pixels; });
+    std::sort(order.begin(), order.end(), [&](std::uint16_t a, std::uint16_t b) {
+      return outs[a - 1u].pixels < outs[b - 1u].pixels;
+    });
     for (std::uint16_t l : order) {
       if (total[l] == 0) continue;
       for (std::uint16_t m = 1; m <= outs.size(); ++m) {
         const auto it = border.find((std::uint32_t{l} << 16) | m);
-        if (it == border.end() || outs[m - 1u].plane || outs[m - 1u].pixels <= outs[l - 1u].pixels) {
+        if (it == border.end() || outs[m - 1u].plane ||
+            outs[m - 1u].pixels <= outs[l - 1u].pixels) {
           continue;
         }
-        if (static_cast<double>(it->second) >= c.enclosed_share * static_cast<double>(total[l])) {
+        // Seen over the encloser's rim: most of the shared boundary is a jump with l behind. A
+        // box standing on a box is in front of (or in contact with) the one below, never behind.
+        const auto bh = behind.find((std::uint32_t{l} << 16) | m);
+        const std::size_t behind_pairs = bh == behind.end() ? 0 : bh->second;
+        if (static_cast<double>(it->second) >= c.enclosed_share * static_cast<double>(total[l]) &&
+            2 * behind_pairs >= it->second) {
           label_map[l] = m;
           break;
         }
@@ -524,8 +542,8 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
                                             const MaskImage& changed) const {
   Segmentation fresh = segment(frame);
   const int w = fresh.labels.width(), h = fresh.labels.height();
-  if (previous.labels.width() != w || previous.labels.height() != h ||
-      changed.width() != w || changed.height() != h) {
+  if (previous.labels.width() != w || previous.labels.height() != h || changed.width() != w ||
+      changed.height() != h) {
     return fresh;  // a different grid: nothing can be kept
   }
   const std::size_t n = fresh.labels.size();
@@ -559,14 +577,15 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   std::vector<std::uint16_t> remap(65536, 0);
   std::vector<std::pair<double, std::uint32_t>> matches;
   for (const auto& [key, k] : inter) {
-    const auto a = static_cast<std::uint16_t>(key >> 16), b = static_cast<std::uint16_t>(key & 0xffff);
-    const double iou =
-        static_cast<double>(k) / static_cast<double>(area_new[a] + area_prev[b] - k);
+    const auto a = static_cast<std::uint16_t>(key >> 16),
+               b = static_cast<std::uint16_t>(key & 0xffff);
+    const double iou = static_cast<double>(k) / static_cast<double>(area_new[a] + area_prev[b] - k);
     if (iou >= 0.5) matches.emplace_back(iou, key);
   }
   std::sort(matches.rbegin(), matches.rend());
   for (const auto& [iou, key] : matches) {
-    const auto a = static_cast<std::uint16_t>(key >> 16), b = static_cast<std::uint16_t>(key & 0xffff);
+    const auto a = static_cast<std::uint16_t>(key >> 16),
+               b = static_cast<std::uint16_t>(key & 0xffff);
     if (remap[a] || used[b]) continue;
     remap[a] = b;
     used[b] = 1;

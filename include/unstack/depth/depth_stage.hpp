@@ -3,7 +3,8 @@
 //
 // Input and output depth are metres on the RGB grid, 0 = no reading. Points, normals and gravity
 // are in the RGB camera frame C (x right, y down, z forward). Normals are unit vectors facing the
-// camera (n . p < 0), NaN where there is no reliable normal. OpenCV and PCL stay out of this header.
+// camera (n . p < 0), NaN where there is no reliable normal. OpenCV and PCL stay out of this
+// header.
 #pragma once
 
 #include <Eigen/Core>
@@ -25,10 +26,10 @@ using MaskImage = Image<std::uint8_t>;
 /// The filter used by normalised convolution to fill holes and smooth (docs/SEGMENTATION.md has
 /// the measurements that chose the default).
 enum class DepthFilter : std::uint8_t {
-  kNone,             ///< no filling, no smoothing
-  kBox,              ///< unguided box filter (baseline)
-  kJointBilateral,   ///< ximgproc::jointBilateralFilter guided by RGB
-  kGuided,           ///< ximgproc::guidedFilter guided by RGB
+  kNone,                ///< no filling, no smoothing
+  kBox,                 ///< unguided box filter (baseline)
+  kJointBilateral,      ///< ximgproc::jointBilateralFilter guided by RGB
+  kGuided,              ///< ximgproc::guidedFilter guided by RGB
   kFastGlobalSmoother,  ///< ximgproc::fastGlobalSmootherFilter guided by RGB
 };
 
@@ -38,11 +39,11 @@ enum class DepthFilter : std::uint8_t {
 
 struct DepthStageConfig {
   DepthFilter filter = DepthFilter::kJointBilateral;
-  int radius = 2;               ///< filter window radius, pixels
+  int radius = 2;  ///< filter window radius, pixels
   /// Holes the guided window cannot reach (support below min_support) are filled from an
   /// unguided box over this radius, under the same spread test (over this window).
   int fill_radius = 8;
-  double sigma_colour = 12.0;   ///< RGB range sigma (0..255 units) for the guided filters
+  double sigma_colour = 12.0;  ///< RGB range sigma (0..255 units) for the guided filters
   /// A hole is filled only when the valid depths around it (window radius) span less than
   /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an
   /// object boundary, an IR shadow) stays a hole.
@@ -54,7 +55,7 @@ struct DepthStageConfig {
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
   double smooth_sigmas = 3.0;
-  int normal_radius = 3;        ///< half-width of the difference stencil for normals, pixels
+  int normal_radius = 3;  ///< half-width of the difference stencil for normals, pixels
   bool compute_normals = true;
   bool estimate_gravity = true;
 };
@@ -113,10 +114,11 @@ struct PlaneFit {
 /// offset (within 1.5 cm + 3 sigma_z), found by a fixed-seed sample of candidate pixels and refined
 /// by least squares. Planes facing up in the image (normal y < -0.3) are preferred. Nothing when no
 /// plane covers at least 5 % of the sampled valid points.
-[[nodiscard]] std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& normals);
+[[nodiscard]] std::optional<PlaneFit> dominant_plane(const Cloud& cloud,
+                                                     const NormalImage& normals);
 
 /// Gravity (unit, RGB camera frame) as the opposite of the dominant plane's normal.
-[[nodiscard]] std::optional<Eigen::Vector3d> gravity_from_dominant_plane(const Cloud& cloud,
-                                                                         const NormalImage& normals);
+[[nodiscard]] std::optional<Eigen::Vector3d> gravity_from_dominant_plane(
+    const Cloud& cloud, const NormalImage& normals);
 
 }  // namespace unstack

@@ -28,7 +28,7 @@ struct ScoreSummary {
   double mean_iou = 0;
   double iou50 = 0;  ///< share of objects with best IoU >= 0.5
   double iou80 = 0;
-  double over = 0;   ///< share of objects over-segmented
+  double over = 0;  ///< share of objects over-segmented
   double under = 0;
 };
 

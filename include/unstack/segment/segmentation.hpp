@@ -36,8 +36,8 @@ struct Region {
 };
 
 struct Segmentation {
-  LabelImage labels;            ///< RGB grid, 0 = none
-  std::vector<Region> regions;  ///< sorted by id
+  LabelImage labels;                       ///< RGB grid, 0 = none
+  std::vector<Region> regions;             ///< sorted by id
   std::optional<Eigen::Vector3d> gravity;  ///< unit, camera frame, from the depth stage
   std::string gravity_source;
   /// The region with this id, or nullptr.
@@ -75,8 +75,9 @@ struct SegmenterConfig {
   double plane_distance = 0.008;
   double plane_angle_deg = 20.0;
   /// An object region whose boundary touches one larger object region for at least this share
-  /// (depth jumps and holes included) is merged into it (the inside of a bowl).
-  double enclosed_share = 0.6;
+  /// (depth jumps and holes included), and lies behind it along at least half of that shared
+  /// boundary, is merged into it (the inside of a bowl seen over its near rim).
+  double enclosed_share = 0.45;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
 };

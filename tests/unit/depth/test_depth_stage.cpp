@@ -63,7 +63,8 @@ TEST(DepthStage, FillsAHoleInsideOneSurface) {
   }
   const DepthStage stage(Calibration::registered(vga(), "test"));
   MaskImage filled;
-  const DepthImage out = stage.filter(DepthImage(640, 480, depth), RgbImage(640, 480, rgb), &filled);
+  const DepthImage out =
+      stage.filter(DepthImage(640, 480, depth), RgbImage(640, 480, rgb), &filled);
   EXPECT_NEAR(out.at(101, 101), 1.0f, 1e-4f);
   EXPECT_EQ(filled.at(101, 101), 1);
   EXPECT_EQ(filled.at(50, 50), 0);

@@ -1,11 +1,10 @@
 // `unstack segment`: the files it writes and their agreement with each other.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_support.hpp"
 
@@ -15,8 +14,9 @@ namespace {
 TEST(CmdSegment, WritesLabelsOverlayAndJsonPerFrame) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
   testing::TempDir dir;
-  const auto r = testing::run_unstack("segment " + testing::real_data("osd-learn/learn20.pcd").string() +
-                                      " --out " + dir.path().string());
+  const auto r =
+      testing::run_unstack("segment " + testing::real_data("osd-learn/learn20.pcd").string() +
+                           " --out " + dir.path().string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat labels = cv::imread((dir / "000000.labels.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(labels.empty());

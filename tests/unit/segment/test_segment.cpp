@@ -157,8 +157,7 @@ TEST(Segmenter, IncrementalKeepsUntouchedRegionsAndIds) {
   const Frame frame(fd);
   const Segmenter seg(Calibration::registered(vga(), "test"));
   const Segmentation first = seg.segment(frame);
-  const Segmentation same =
-      seg.segment_incremental(frame, first, MaskImage::filled(640, 480, 0));
+  const Segmentation same = seg.segment_incremental(frame, first, MaskImage::filled(640, 480, 0));
   EXPECT_EQ(same.labels, first.labels);
   ASSERT_EQ(same.regions.size(), first.regions.size());
 
@@ -186,8 +185,8 @@ TEST(Segmenter, IncrementalKeepsUntouchedRegionsAndIds) {
 TEST(Segmenter, BeatsPclOrganisedPipelineOnOsdScenes) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
   std::vector<ObjectScore> ours, pcl;
-  for (const char* name : {"learn3.pcd", "learn20.pcd", "learn22.pcd", "learn29.pcd", "learn36.pcd",
-                           "learn40.pcd"}) {
+  for (const char* name :
+       {"learn3.pcd", "learn20.pcd", "learn22.pcd", "learn29.pcd", "learn36.pcd", "learn40.pcd"}) {
     auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + name));
     const Frame f = *rec->next();
     const Segmenter seg(rec->info().calibration);
