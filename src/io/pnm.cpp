@@ -111,7 +111,15 @@ void write_all(const std::string& path, const std::string& header, const void* d
 }  // namespace
 
 Image<std::uint16_t> read_p5_u16le(const std::string& path, int width, int height) {
-  const auto bytes = read_file(path);
+  return decode_p5_u16le(path, read_file(path), width, height);
+}
+
+RgbImage read_p6(const std::string& path, int width, int height) {
+  return decode_p6(path, read_file(path), width, height);
+}
+
+Image<std::uint16_t> decode_p5_u16le(const std::string& path, const std::vector<std::uint8_t>& bytes,
+                                     int width, int height) {
   const Header h = parse_header(path, bytes);
   if (h.kind != '5') throw InputError(path, "expected a P5 (grey) image, found P6");
   if (h.maxval != 65535) {
@@ -125,8 +133,8 @@ Image<std::uint16_t> read_p5_u16le(const std::string& path, int width, int heigh
   return {h.width, h.height, std::move(px)};
 }
 
-RgbImage read_p6(const std::string& path, int width, int height) {
-  const auto bytes = read_file(path);
+RgbImage decode_p6(const std::string& path, const std::vector<std::uint8_t>& bytes, int width,
+                   int height) {
   const Header h = parse_header(path, bytes);
   if (h.kind != '6') throw InputError(path, "expected a P6 (RGB) image, found P5");
   if (h.maxval != 255) {

@@ -36,6 +36,13 @@ Image<std::uint16_t> read_p5_u16le(const std::string& path, int width = 0, int h
 /// An 8-bit P6 (maxval 255). Size check as above.
 RgbImage read_p6(const std::string& path, int width = 0, int height = 0);
 
+/// The same two readers over bytes already in memory (a whole file); `path` only names the source
+/// in error messages. Bytes after the pixel data are ignored, as by the file readers.
+Image<std::uint16_t> decode_p5_u16le(const std::string& path, const std::vector<std::uint8_t>& bytes,
+                                     int width = 0, int height = 0);
+RgbImage decode_p6(const std::string& path, const std::vector<std::uint8_t>& bytes, int width = 0,
+                   int height = 0);
+
 /// Writers of the same formats; the file is written whole to `path` (throws InputError on failure).
 void write_p5_u16le(const std::string& path, const Image<std::uint16_t>& image);
 void write_p6(const std::string& path, const RgbImage& image);
