@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <string_view>
 
 #include "unstack/core/error.hpp"
 #include "unstack/io/fakenect.hpp"
@@ -14,6 +15,18 @@
 namespace unstack {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+/// The message of `e` without its "path: " prefix, to rethrow it as a FrameError of one frame.
+/// what() is a C string: a path with a NUL byte makes it shorter than the path, so check.
+std::string message_of(const InputError& e) {
+  const std::string what = e.what();
+  const std::string prefix = e.path() + ": ";
+  return what.starts_with(prefix) ? what.substr(prefix.size()) : what;
+}
+
+}  // namespace
 
 std::optional<DumpEntry> parse_dump_name(const std::string& name) {
   // <type>-<host time>-<device timestamp>.<ext>
@@ -29,6 +42,16 @@ std::optional<DumpEntry> parse_dump_name(const std::string& name) {
   const std::string host = name.substr(2, dash - 2);
   const std::string dev = name.substr(dash + 1, dot - dash - 1);
   if (host.empty() || dev.empty()) return std::nullopt;
+  // The recorder writes the host time with %f: digits, optionally '.' and digits. strtod alone
+  // would also take white space, a sign, an exponent or hex ("1.5E82"), which no recorder writes.
+  const auto point = host.find('.');
+  const auto is_digits = [](std::string_view s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  if (!is_digits(std::string_view(host).substr(0, point)) ||
+      (point != std::string::npos && !is_digits(std::string_view(host).substr(point + 1)))) {
+    return std::nullopt;
+  }
   char* end = nullptr;
   e.host_time = std::strtod(host.c_str(), &end);
   if (end != host.c_str() + host.size() || !std::isfinite(e.host_time) || e.host_time < 0) {
@@ -47,9 +70,12 @@ std::optional<DumpEntry> parse_dump_name(const std::string& name) {
 
 std::string dump_name(char type, double host_time, std::uint32_t device_time) {
   const char* ext = type == 'd' ? "pgm" : type == 'r' ? "ppm" : "dump";
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%c-%f-%" PRIu32 ".%s", type, host_time, device_time, ext);
-  return buf;
+  // %f of a large time is long (1e300 has 301 digits): size the buffer instead of truncating.
+  const int n = std::snprintf(nullptr, 0, "%c-%f-%" PRIu32 ".%s", type, host_time, device_time, ext);
+  std::string name(static_cast<std::size_t>(n > 0 ? n : 0), '\0');
+  std::snprintf(name.data(), name.size() + 1, "%c-%f-%" PRIu32 ".%s", type, host_time, device_time,
+                ext);
+  return name;
 }
 
 FakenectRecording::FakenectRecording(const fs::path& dir,
@@ -188,7 +214,7 @@ Frame FakenectRecording::read(std::size_t index) const {
       f.labels = LabelImage(m.cols, m.rows, std::move(px));
     }
   } catch (const InputError& e) {
-    throw FrameError(e.path(), std::string(e.what()).substr(e.path().size() + 2), frame_no);
+    throw FrameError(e.path(), message_of(e), frame_no);
   }
   return Frame(std::move(f));
 }

@@ -4,7 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string>
 
 #include "unstack/core/error.hpp"
 #include "unstack/io/recordings.hpp"
@@ -162,18 +166,108 @@ class PcdRecording final : public IndexedRecording {
   }
 
  private:
+  /// PCL 1.13 allocates (and zeroes) what a header declares before it looks at the data: a
+  /// 150-byte file saying WIDTH 16384 HEIGHT 16384 makes readHeader() touch 3 GB, and a
+  /// binary_compressed block claiming a 4 GB uncompressed size makes read() allocate it. So the
+  /// header's own numbers are read first and the declared points must fit the file: one byte per
+  /// point at least (ascii), points x point size bytes (binary), the block's sizes (compressed).
+  static void check_declared_size(const std::string& path, std::int64_t frame_no) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FrameError(path, "cannot open", frame_no);
+    in.seekg(0, std::ios::end);
+    const auto file_size = static_cast<std::uint64_t>(std::max<std::streamoff>(in.tellg(), 0));
+    in.seekg(0);
+    const auto bad = [&](const std::string& what) {
+      return FrameError(path, "PCD header: " + what, frame_no);
+    };
+    constexpr std::uint64_t kMaxPoints = 16384ull * 16384ull;
+    std::uint64_t width = 0, height = 1, points = 0;
+    bool have_points = false;
+    std::vector<std::uint64_t> sizes, counts;
+    std::string data, line;
+    for (int n = 0; !data.size() && std::getline(in, line); ++n) {
+      if (n >= 64) throw bad("no DATA line in the first 64 lines");
+      std::istringstream ss(line);
+      std::string key;
+      ss >> key;
+      if (key.empty() || key[0] == '#') continue;
+      const auto numbers = [&] {
+        std::vector<std::uint64_t> v;
+        std::string token;
+        while (ss >> token) {
+          if (token.empty() || token.size() > 12 ||
+              !std::all_of(token.begin(), token.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+            throw bad(key + ": '" + token.substr(0, 20) + "' is not a count");
+          }
+          v.push_back(std::stoull(token));
+        }
+        if (v.empty()) throw bad(key + " without a value");
+        return v;
+      };
+      if (key == "WIDTH") width = numbers()[0];
+      else if (key == "HEIGHT") height = numbers()[0];
+      else if (key == "POINTS") points = numbers()[0], have_points = true;
+      else if (key == "SIZE") sizes = numbers();
+      else if (key == "COUNT") counts = numbers();
+      else if (key == "DATA" && !(ss >> data)) throw bad("DATA without an encoding");
+    }
+    if (data.empty()) throw bad("no DATA line");
+    if (width > kMaxPoints || height > kMaxPoints || width * height > kMaxPoints ||
+        points > kMaxPoints) {
+      throw bad("absurd number of points");
+    }
+    if (!have_points) points = width * height;
+    if (!counts.empty() && counts.size() != sizes.size()) throw bad("SIZE and COUNT differ in length");
+    std::uint64_t point_step = 0;
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+      const std::uint64_t count = counts.empty() ? 1 : counts[i];
+      if (sizes[i] > 8 || count > 65536) throw bad("absurd field size or count");
+      point_step += sizes[i] * count;
+    }
+    const std::uint64_t declared = std::max(points, width * height) * point_step;
+    const std::streamoff offset = in.tellg();
+    const std::uint64_t left = offset < 0 ? 0 : file_size - static_cast<std::uint64_t>(offset);
+    const auto too_big = [&](std::uint64_t have) {
+      return bad("declares " + std::to_string(points) + " points (" + std::to_string(declared) +
+                 " bytes), more than the " + std::to_string(have) + " bytes of data can hold");
+    };
+    if (data == "binary") {
+      if (declared > left) throw too_big(left);
+    } else if (data == "binary_compressed") {
+      std::uint32_t sizes_of_block[2] = {0, 0};  // compressed, uncompressed
+      if (left < 8 || !in.read(reinterpret_cast<char*>(sizes_of_block), 8)) {
+        throw bad("binary_compressed data without its sizes");
+      }
+      // LZF turns at most 3 bytes into 264; anything claiming more is not LZF.
+      if (sizes_of_block[0] > left - 8 || sizes_of_block[1] > 88ull * sizes_of_block[0] + 264) {
+        throw bad("binary_compressed sizes " + std::to_string(sizes_of_block[0]) + " -> " +
+                  std::to_string(sizes_of_block[1]) + " do not fit a file of " +
+                  std::to_string(file_size) + " bytes");
+      }
+      if (declared > sizes_of_block[1]) throw too_big(sizes_of_block[1]);
+    } else if (std::max(points, width * height) > left) {
+      throw too_big(left);  // ascii: every point takes at least one byte
+    }
+  }
+
   /// Reads and checks a PCD header before PCL reads the data: PCL 1.13's reader crashes on some
   /// malformed files whose header it half accepts (no points, no fields).
   static pcl::PCLPointCloud2 checked_header(const std::string& path, std::int64_t frame_no) {
+    check_declared_size(path, frame_no);
     pcl::PCLPointCloud2 header;
     Eigen::Vector4f origin;
     Eigen::Quaternionf orientation;
     int version = 0, type = 0;
     unsigned int offset = 0;
     pcl::PCDReader reader;
-    if (reader.readHeader(path, header, origin, orientation, version, type, offset) != 0) {
-      throw FrameError(path, "not a readable PCD header", frame_no);
+    int rc = 0;
+    try {
+      rc = reader.readHeader(path, header, origin, orientation, version, type, offset);
+    } catch (const std::exception& e) {
+      // PCL 1.13 indexes the tokens of a header line unchecked (`DATA` alone throws out_of_range).
+      throw FrameError(path, std::string("not a readable PCD header (") + e.what() + ")", frame_no);
     }
+    if (rc != 0) throw FrameError(path, "not a readable PCD header", frame_no);
     if (header.fields.empty() || header.width == 0 || header.height == 0 || header.point_step == 0) {
       throw FrameError(path, "PCD header declares no fields or no points", frame_no);
     }
@@ -189,9 +283,13 @@ class PcdRecording final : public IndexedRecording {
     Eigen::Vector4f origin;
     Eigen::Quaternionf orientation;
     int version = 0;
-    if (reader.read(path, c, origin, orientation, version) != 0) {
-      throw FrameError(path, "PCL cannot read this PCD file", frame_no);
+    int rc = 0;
+    try {
+      rc = reader.read(path, c, origin, orientation, version);
+    } catch (const std::exception& e) {
+      throw FrameError(path, std::string("PCL cannot read this PCD file (") + e.what() + ")", frame_no);
     }
+    if (rc != 0) throw FrameError(path, "PCL cannot read this PCD file", frame_no);
     if (c.height <= 1) {
       throw FrameError(path, "not an organised cloud (height " + std::to_string(c.height) +
                                  "): an RGB-D frame needs one point per pixel", frame_no);

@@ -18,6 +18,14 @@ Intrinsics tum_default_intrinsics() { return {525.0, 525.0, 319.5, 239.5, 640, 4
 
 namespace {
 
+/// The message of `e` without its "path: " prefix, to rethrow it as a FrameError of one frame.
+/// what() is a C string: a path with a NUL byte makes it shorter than the path, so check.
+std::string message_of(const InputError& e) {
+  const std::string what = e.what();
+  const std::string prefix = e.path() + ": ";
+  return what.starts_with(prefix) ? what.substr(prefix.size()) : what;
+}
+
 struct Listed {
   double time = 0;
   std::string file;
@@ -37,6 +45,11 @@ std::vector<Listed> read_list(const fs::path& path) {
     Listed l;
     if (!(ss >> l.time >> l.file) || !std::isfinite(l.time)) {
       throw InputError(path.string(), "line " + std::to_string(n) + ": expected 'timestamp file'");
+    }
+    if (std::any_of(l.file.begin(), l.file.end(),
+                    [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+      throw InputError(path.string(),
+                       "line " + std::to_string(n) + ": the file name has a control character");
     }
     if (l.time < last) {
       throw InputError(path.string(), "line " + std::to_string(n) + ": timestamp goes backwards");
@@ -110,7 +123,7 @@ class TumRecording final : public IndexedRecording {
         f.rgb_host_time = p.color_time;
       }
     } catch (const InputError& e) {
-      throw FrameError(e.path(), std::string(e.what()).substr(e.path().size() + 2),
+      throw FrameError(e.path(), message_of(e),
                        static_cast<std::int64_t>(index));
     }
     return Frame(std::move(f));

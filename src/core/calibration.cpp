@@ -136,6 +136,44 @@ Intrinsics read_intrinsics(const YAML::Node& node, const std::string& prefix,
   return k;
 }
 
+/// Whether `s` is well-formed UTF-8 (no stray continuation byte, overlong form, surrogate or code
+/// point above U+10FFFF). YAML is Unicode text; yaml-cpp passes other bytes through unchecked, and
+/// its emitter then cannot write them back.
+bool valid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if ((c & 0xe0) == 0xc0) {
+      n = 1;
+      cp = c & 0x1fu;
+    } else if ((c & 0xf0) == 0xe0) {
+      n = 2;
+      cp = c & 0x0fu;
+    } else if ((c & 0xf8) == 0xf0) {
+      n = 3;
+      cp = c & 0x07u;
+    } else {
+      return false;
+    }
+    for (std::size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return false;
+      const auto cc = static_cast<unsigned char>(s[i + k]);
+      if ((cc & 0xc0) != 0x80) return false;
+      cp = (cp << 6) | (cc & 0x3fu);
+    }
+    constexpr std::uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < kMin[n] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
 std::vector<double> read_list(const YAML::Node& node, const std::string& key,
                               const std::string& path, std::size_t n) {
   if (!node) throw ConfigError(path, key, "is missing");
@@ -163,6 +201,7 @@ Calibration load_calibration(const std::string& path) {
   if (!root.IsMap()) throw ConfigError(path, "", "must be a YAML map");
   Calibration c;
   c.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar() : "unnamed";
+  if (!valid_utf8(c.name)) throw ConfigError(path, "name", "is not valid UTF-8 text");
   c.depth = read_intrinsics(root["depth"], "depth", path);
   c.rgb = read_intrinsics(root["rgb"], "rgb", path);
   if (root["R_CD"]) {
@@ -194,7 +233,11 @@ void save_calibration(const Calibration& c, const std::string& path) {
   };
   out << "# unstack calibration (docs/FORMATS.md). Frames: D depth camera, C RGB camera;\n"
       << "# p_C = R_CD * p_D + t_CD, metres.\n";
-  out << "name: \"" << c.name << "\"\n";
+  // The name is any text load_calibration() accepted: let yaml-cpp quote and escape it.
+  YAML::Emitter name;
+  name << YAML::DoubleQuoted << c.name;
+  if (!name.good()) throw ConfigError(path, "name", "cannot be written: " + name.GetLastError());
+  out << "name: " << name.c_str() << "\n";
   intr("depth", c.depth);
   intr("rgb", c.rgb);
   out << "R_CD: [";
