@@ -16,6 +16,7 @@ option(UNSTACK_SANITIZE_ADDRESS "Build with AddressSanitizer + UndefinedBehavior
 option(UNSTACK_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(UNSTACK_BUILD_TESTS "Build the tests" ON)
 option(UNSTACK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(UNSTACK_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang; instruments all code)" OFF)
 
 add_library(unstack_warnings INTERFACE)
 target_compile_options(unstack_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -31,6 +32,16 @@ endif()
 if(UNSTACK_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
+endif()
+if(UNSTACK_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UNSTACK_BUILD_FUZZERS needs clang (libFuzzer): use the preset `fuzz`")
+  endif()
+  # Every library gets coverage instrumentation and the sanitizers; the fuzz executables add
+  # libFuzzer's main (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -55,4 +66,7 @@ add_subdirectory(src/cli)
 if(UNSTACK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(UNSTACK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
