@@ -50,3 +50,40 @@ TEST(CmdSegment, FailsWithInputExitCodeOnAMissingSource) {
 
 }  // namespace
 }  // namespace unstack
+
+namespace unstack {
+namespace {
+
+// `unstack eval-segment` on a few OSD scenes (boxes, stacked, occluded, cylinders) with both PCL
+// peers: the JSON summary has every method, and ours clears a floor and beats PCL's best on mean IoU.
+TEST(CmdEvalSegment, ScoresOursAndPclOnOsdScenes) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
+  testing::TempDir dir;
+  const auto r = testing::run_unstack("eval-segment " + testing::real_data("osd-learn").string() +
+                                          " --frames 3 20 29 36 --json " + (dir / "e.json").string(),
+                                      300);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir / "e.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frames"], 4);
+  const auto& s = j["summary"];
+  for (const char* m : {"unstack", "pcl-planes-occ", "pcl-supervoxel-lccp"}) {
+    ASSERT_TRUE(s.contains(m)) << m;
+    EXPECT_GT(s[m]["overall"]["objects"].get<int>(), 5) << m;
+  }
+  const double ours = s["unstack"]["overall"]["mean_iou"];
+  EXPECT_GT(ours, 0.8);
+  EXPECT_GT(ours, s["pcl-planes-occ"]["overall"]["mean_iou"].get<double>());
+  EXPECT_GT(ours, s["pcl-supervoxel-lccp"]["overall"]["mean_iou"].get<double>());
+  EXPECT_GE(s["unstack"]["overall"]["iou50"].get<double>(), 0.85);
+  EXPECT_GE(s["unstack"]["overall"]["iou50"].get<double>(),
+            s["pcl-planes-occ"]["overall"]["iou50"].get<double>());
+}
+
+TEST(CmdEvalSegment, RefusesARecordingWithoutLabels) {
+  const auto r = testing::run_unstack("eval-segment /nonexistent/dir.pcd");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+}
+
+}  // namespace
+}  // namespace unstack
