@@ -33,8 +33,7 @@ constexpr double kTicksPerSecond = 60e6;  // ~2,000,000 ticks per frame at 30 Hz
 std::atomic<bool> g_abandoned{false};
 
 double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace
@@ -98,9 +97,9 @@ std::string run_session(LiveSource::Shared& shared, const LiveOptions& o) {
   freenect_context* ctx = nullptr;
   if (freenect_init(&ctx, nullptr) < 0 || ctx == nullptr) return "libfreenect could not start";
   freenect_set_log_level(ctx, FREENECT_LOG_ERROR);
-  freenect_select_subdevices(ctx, static_cast<freenect_device_flags>(
-                                      FREENECT_DEVICE_CAMERA |
-                                      (o.accel ? FREENECT_DEVICE_MOTOR : 0)));
+  freenect_select_subdevices(
+      ctx, static_cast<freenect_device_flags>(FREENECT_DEVICE_CAMERA |
+                                              (o.accel ? FREENECT_DEVICE_MOTOR : 0)));
   freenect_device* dev = nullptr;
   std::string failure;
   if (freenect_open_device(ctx, &dev, o.device_index) < 0) {
@@ -109,13 +108,13 @@ std::string run_session(LiveSource::Shared& shared, const LiveOptions& o) {
   }
   freenect_set_user(dev, &session);
   freenect_set_depth_callback(dev, on_depth);
-  freenect_set_depth_mode(dev, freenect_find_depth_mode(FREENECT_RESOLUTION_MEDIUM,
-                                                        FREENECT_DEPTH_11BIT));
+  freenect_set_depth_mode(
+      dev, freenect_find_depth_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_DEPTH_11BIT));
   if (freenect_start_depth(dev) < 0) failure = "cannot start the depth stream";
   if (failure.empty() && o.rgb) {
     freenect_set_video_callback(dev, on_video);
-    freenect_set_video_mode(dev, freenect_find_video_mode(FREENECT_RESOLUTION_MEDIUM,
-                                                          FREENECT_VIDEO_RGB));
+    freenect_set_video_mode(
+        dev, freenect_find_video_mode(FREENECT_RESOLUTION_MEDIUM, FREENECT_VIDEO_RGB));
     if (freenect_start_video(dev) < 0) failure = "cannot start the RGB stream";
   }
   const std::size_t capacity = std::max<std::size_t>(1, o.queue_capacity);
@@ -126,15 +125,19 @@ std::string run_session(LiveSource::Shared& shared, const LiveOptions& o) {
     }
     timeval slice{0, 100000};  // 100 ms: the longest the loop ever blocks
     if (freenect_process_events_timeout(ctx, &slice) < 0) {
-      failure = LiveSource::under_fakenect() ? "end of the fakenect recording"
-                                             : "libfreenect's event loop failed (Kinect unplugged?)";
+      failure = LiveSource::under_fakenect()
+                    ? "end of the fakenect recording"
+                    : "libfreenect's event loop failed (Kinect unplugged?)";
     }
     if (session.ready.empty()) continue;
     std::optional<AccelSample> accel;
     if (o.accel && freenect_update_tilt_state(dev) == 0) {
       if (freenect_raw_tilt_state* t = freenect_get_tilt_state(dev)) {
-        accel = AccelSample{t->accelerometer_x, t->accelerometer_y, t->accelerometer_z,
-                            t->tilt_angle, static_cast<std::uint8_t>(t->tilt_status),
+        accel = AccelSample{t->accelerometer_x,
+                            t->accelerometer_y,
+                            t->accelerometer_z,
+                            t->tilt_angle,
+                            static_cast<std::uint8_t>(t->tilt_status),
                             unix_now()};
       }
     }
@@ -205,8 +208,9 @@ void LiveSource::stop_reader() {
   std::unique_lock lock(shared_->m);
   shared_->stop = true;
   // One event-loop slice is 100 ms; the timeout leaves room for libusb's own teardown.
-  const bool left = shared_->cv.wait_for(lock, std::max(options_.timeout, std::chrono::milliseconds(500)),
-                                         [&] { return shared_->exited; });
+  const bool left =
+      shared_->cv.wait_for(lock, std::max(options_.timeout, std::chrono::milliseconds(500)),
+                           [&] { return shared_->exited; });
   lock.unlock();
   if (left) {
     reader_->join();

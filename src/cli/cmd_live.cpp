@@ -76,7 +76,8 @@ int run_live(const LiveCliOptions& o) {
     p.add(pipeline::DepthStage(source.info().calibration));
 
     pipeline::RunOptions ro;
-    ro.runner = o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;
+    ro.runner =
+        o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;
     ro.threads = o.threads;
     ro.max_in_flight = o.in_flight;
     ro.drop_when_busy = true;
@@ -141,46 +142,44 @@ int run_live(const LiveCliOptions& o) {
 
 }  // namespace
 
-UNSTACK_COMMAND(live, "Run the pipeline on a live Kinect (or under fakenect on a dump)",
-                [](CLI::App& app) {
-                  auto o = std::make_shared<LiveCliOptions>();
-                  app.add_option("--frames", o->frames, "Stop after this many frames");
-                  app.add_option("--timeout", o->timeout_s,
-                                 "Watchdog: seconds without a depth frame that make a stall")
-                      ->capture_default_str()
-                      ->check(CLI::Range(0.05, 60.0));
-                  app.add_option("--first-timeout", o->first_timeout_s,
-                                 "Seconds allowed for the first frame (device start-up)")
-                      ->capture_default_str()
-                      ->check(CLI::Range(0.05, 120.0));
-                  app.add_option("--device", o->device, "Kinect index")->check(CLI::NonNegativeNumber);
-                  app.add_flag("--reconnect", o->reconnect,
-                               "On a stall, wait --reconnect-window more seconds for the stream to "
-                               "resume before giving up");
-                  app.add_option("--reconnect-window", o->reconnect_window_s,
-                                 "Seconds --reconnect waits for the stream to resume")
-                      ->capture_default_str()
-                      ->check(CLI::Range(0.0, 600.0));
-                  app.add_option("--on-stall", o->on_stall,
-                                 "What a stall is: error (exit 5), end (of the stream, exit 0), or "
-                                 "auto (end under fakenect, else error)")
-                      ->capture_default_str()
-                      ->check(CLI::IsMember({"auto", "error", "end"}));
-                  app.add_flag("--no-rgb", o->no_rgb, "Do not read the RGB stream");
-                  app.add_flag("--no-accel", o->no_accel, "Do not read the accelerometer");
-                  app.add_flag("--no-events", o->no_events, "Do not print the per-frame JSON lines");
-                  app.add_option("--calibration", o->calibration, "Calibration YAML")
-                      ->check(CLI::ExistingFile);
-                  app.add_option("--stats", o->stats, "Write the run summary as JSON to FILE");
-                  app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON to FILE");
-                  app.add_flag("--profile", o->profile, "Print per-stage latency at the end");
-                  app.add_option("--threads", o->threads, "Graph worker threads (0 = all cores)")
-                      ->check(CLI::NonNegativeNumber);
-                  app.add_option("--in-flight", o->in_flight,
-                                 "Frames in flight at most (0 = threads + 1)");
-                  app.add_option("--runner", o->runner, "graph (default) or seq")
-                      ->check(CLI::IsMember({"graph", "seq"}));
-                  return [o] { return run_live(*o); };
-                });
+UNSTACK_COMMAND(
+    live, "Run the pipeline on a live Kinect (or under fakenect on a dump)", [](CLI::App& app) {
+      auto o = std::make_shared<LiveCliOptions>();
+      app.add_option("--frames", o->frames, "Stop after this many frames");
+      app.add_option("--timeout", o->timeout_s,
+                     "Watchdog: seconds without a depth frame that make a stall")
+          ->capture_default_str()
+          ->check(CLI::Range(0.05, 60.0));
+      app.add_option("--first-timeout", o->first_timeout_s,
+                     "Seconds allowed for the first frame (device start-up)")
+          ->capture_default_str()
+          ->check(CLI::Range(0.05, 120.0));
+      app.add_option("--device", o->device, "Kinect index")->check(CLI::NonNegativeNumber);
+      app.add_flag("--reconnect", o->reconnect,
+                   "On a stall, wait --reconnect-window more seconds for the stream to "
+                   "resume before giving up");
+      app.add_option("--reconnect-window", o->reconnect_window_s,
+                     "Seconds --reconnect waits for the stream to resume")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 600.0));
+      app.add_option("--on-stall", o->on_stall,
+                     "What a stall is: error (exit 5), end (of the stream, exit 0), or "
+                     "auto (end under fakenect, else error)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"auto", "error", "end"}));
+      app.add_flag("--no-rgb", o->no_rgb, "Do not read the RGB stream");
+      app.add_flag("--no-accel", o->no_accel, "Do not read the accelerometer");
+      app.add_flag("--no-events", o->no_events, "Do not print the per-frame JSON lines");
+      app.add_option("--calibration", o->calibration, "Calibration YAML")->check(CLI::ExistingFile);
+      app.add_option("--stats", o->stats, "Write the run summary as JSON to FILE");
+      app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON to FILE");
+      app.add_flag("--profile", o->profile, "Print per-stage latency at the end");
+      app.add_option("--threads", o->threads, "Graph worker threads (0 = all cores)")
+          ->check(CLI::NonNegativeNumber);
+      app.add_option("--in-flight", o->in_flight, "Frames in flight at most (0 = threads + 1)");
+      app.add_option("--runner", o->runner, "graph (default) or seq")
+          ->check(CLI::IsMember({"graph", "seq"}));
+      return [o] { return run_live(*o); };
+    });
 
 }  // namespace unstack::cli

@@ -59,34 +59,44 @@ void write_profile_table(std::ostream& out, const RunResult& r) {
     row(r.stage_names[i], r.stages[i]);
   }
   row("capture-to-output", r.latency);
-  std::snprintf(line, sizeof line,
-                "frames %llu, dropped %llu, replans %llu, failed %llu, %.3f s, %.1f frames/s, "
-                "runner %s, %d thread(s), in flight <= %zu (peak %zu)\n",
-                static_cast<unsigned long long>(r.frames),
-                static_cast<unsigned long long>(r.dropped),
-                static_cast<unsigned long long>(r.replans),
-                static_cast<unsigned long long>(r.failed), r.elapsed_s,
-                r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0,
-                runner_name(r.runner), r.threads, r.max_in_flight, r.peak_in_flight);
+  std::snprintf(
+      line, sizeof line,
+      "frames %llu, dropped %llu, replans %llu, failed %llu, %.3f s, %.1f frames/s, "
+      "runner %s, %d thread(s), in flight <= %zu (peak %zu)\n",
+      static_cast<unsigned long long>(r.frames), static_cast<unsigned long long>(r.dropped),
+      static_cast<unsigned long long>(r.replans), static_cast<unsigned long long>(r.failed),
+      r.elapsed_s, r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0,
+      runner_name(r.runner), r.threads, r.max_in_flight, r.peak_in_flight);
   out << line;
 }
 
 void write_chrome_trace(const std::string& path, const RunResult& r) {
   nlohmann::json events = nlohmann::json::array();
-  events.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", 1},
-                    {"args", {{"name", "unstack"}}}});
+  events.push_back(
+      {{"name", "process_name"}, {"ph", "M"}, {"pid", 1}, {"args", {{"name", "unstack"}}}});
   for (std::size_t i = 0; i < r.stage_names.size(); ++i) {
-    events.push_back({{"name", "thread_name"}, {"ph", "M"}, {"pid", 1}, {"tid", i},
+    events.push_back({{"name", "thread_name"},
+                      {"ph", "M"},
+                      {"pid", 1},
+                      {"tid", i},
                       {"args", {{"name", r.stage_names[i]}}}});
-    events.push_back({{"name", "thread_sort_index"}, {"ph", "M"}, {"pid", 1}, {"tid", i},
+    events.push_back({{"name", "thread_sort_index"},
+                      {"ph", "M"},
+                      {"pid", 1},
+                      {"tid", i},
                       {"args", {{"sort_index", i}}}});
   }
   for (const auto& e : r.trace) {
     const std::string& name = e.stage < r.stage_names.size() ? r.stage_names[e.stage] : "?";
-    events.push_back({{"name", name}, {"cat", "stage"}, {"ph", "X"}, {"pid", 1},
-                      {"tid", e.stage}, {"ts", e.start_us}, {"dur", e.duration_us},
-                      {"args", {{"frame", e.frame}, {"admitted", e.admitted},
-                                {"thread", e.thread}}}});
+    events.push_back(
+        {{"name", name},
+         {"cat", "stage"},
+         {"ph", "X"},
+         {"pid", 1},
+         {"tid", e.stage},
+         {"ts", e.start_us},
+         {"dur", e.duration_us},
+         {"args", {{"frame", e.frame}, {"admitted", e.admitted}, {"thread", e.thread}}}});
   }
   std::ofstream out(path);
   if (!out) throw InputError(path, "cannot write the trace file");

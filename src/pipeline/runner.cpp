@@ -25,8 +25,7 @@ namespace flow = oneapi::tbb::flow;
 using namespace std::chrono_literals;
 
 double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 double latency_ms(const FrameContext& ctx, const RunOptions& o) {
@@ -150,18 +149,18 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
     limiter = lim.get();
     nodes.push_back(lim);
     flow::sender<Msg>* prev = lim.get();
-    bool ordered = true;
     auto add_sequencer = [&] {
       auto seq = std::make_shared<flow::sequencer_node<Msg>>(
           *graph, [](const Msg& m) { return static_cast<std::size_t>(m->ctx.admitted()); });
       flow::make_edge(*prev, *seq);
       prev = seq.get();
       nodes.push_back(seq);
-      ordered = true;
     };
     for (std::size_t i = 0; i < pipeline.stages().size(); ++i) {
       const StageSlot& stage = pipeline.stages()[i];
-      if (stage.stateful && !ordered) add_sequencer();
+      // A sequencer before every stateful stage, and before the sink: one serial node feeding
+      // another does not keep the order (seen here: the sink got frames 11, 12, 10 with 4 threads).
+      if (stage.stateful) add_sequencer();
       auto node = std::make_shared<flow::function_node<Msg, Msg>>(
           *graph, stage.stateful ? flow::serial : flow::unlimited, [&, i](Msg m) {
             if (m->failed) return m;
@@ -178,9 +177,8 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
       flow::make_edge(*prev, *node);
       prev = node.get();
       nodes.push_back(node);
-      if (!stage.stateful) ordered = false;
     }
-    if (!ordered) add_sequencer();
+    add_sequencer();
     auto out = std::make_shared<flow::function_node<Msg, flow::continue_msg>>(
         *graph, flow::serial, [&](Msg m) {
           if (m->failed) {

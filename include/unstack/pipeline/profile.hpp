@@ -29,7 +29,7 @@ struct TraceEvent {
   std::uint64_t frame = 0;     ///< the frame's sequence number
   std::uint64_t admitted = 0;  ///< its admission number
   double start_us = 0, duration_us = 0;
-  std::uint32_t thread = 0;    ///< small id of the thread that ran the call
+  std::uint32_t thread = 0;  ///< small id of the thread that ran the call
 };
 
 /// Collects durations from the runners. Thread-safe: record() may be called from any thread.

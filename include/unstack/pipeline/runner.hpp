@@ -54,10 +54,10 @@ struct RunOptions {
 using Sink = std::function<void(const FrameContext&)>;
 
 struct RunResult {
-  std::uint64_t frames = 0;    ///< frames output
-  std::uint64_t dropped = 0;   ///< frames read from the source but never admitted
-  std::uint64_t replans = 0;   ///< frames a stage marked as a re-plan
-  std::uint64_t failed = 0;    ///< admitted frames a stage threw on (not output)
+  std::uint64_t frames = 0;   ///< frames output
+  std::uint64_t dropped = 0;  ///< frames read from the source but never admitted
+  std::uint64_t replans = 0;  ///< frames a stage marked as a re-plan
+  std::uint64_t failed = 0;   ///< admitted frames a stage threw on (not output)
   double elapsed_s = 0;
   int threads = 1;
   std::size_t max_in_flight = 1;

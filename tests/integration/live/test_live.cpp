@@ -29,8 +29,8 @@ struct Run {
 /// Runs a shell command line with a hard time limit, stdout and stderr captured apart.
 Run run(const std::string& cmdline, const TempDir& tmp, int timeout_s = 60) {
   const fs::path err = tmp / "stderr.txt";
-  const std::string cmd = "timeout -s KILL " + std::to_string(timeout_s) + " " + cmdline + " 2>" +
-                          err.string();
+  const std::string cmd =
+      "timeout -s KILL " + std::to_string(timeout_s) + " " + cmdline + " 2>" + err.string();
   Run r;
   const auto t0 = std::chrono::steady_clock::now();
   FILE* pipe = popen(cmd.c_str(), "r");
@@ -84,23 +84,24 @@ std::string under_fakenect(const fs::path& dump, const std::string& args) {
   return std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + args;
 }
 
-#define UNSTACK_REQUIRE_FAKENECT()                                                 \
-  do {                                                                             \
-    if (std::string(FAKENECT_EXE).find("NOTFOUND") != std::string::npos) {         \
-      GTEST_SKIP() << "fakenect not installed (Debian package libfreenect-bin)";   \
-    }                                                                              \
+#define UNSTACK_REQUIRE_FAKENECT()                                               \
+  do {                                                                           \
+    if (std::string(FAKENECT_EXE).find("NOTFOUND") != std::string::npos) {       \
+      GTEST_SKIP() << "fakenect not installed (Debian package libfreenect-bin)"; \
+    }                                                                            \
   } while (0)
 
 // No Kinect: one line naming the problem, exit code 5 (ExitCode::kDevice).
 TEST(Live, NoKinectExitsFiveWithOneLine) {
   TempDir t;
-  const auto r = run("env -u FAKENECT_PATH -u LD_LIBRARY_PATH " + std::string(UNSTACK_EXE) +
-                         " live --frames 3",
-                     t);
+  const auto r = run(
+      "env -u FAKENECT_PATH -u LD_LIBRARY_PATH " + std::string(UNSTACK_EXE) + " live --frames 3",
+      t);
   if (r.exit_code == 0) GTEST_SKIP() << "a Kinect is attached to this machine";
   EXPECT_EQ(r.exit_code, 5) << r.err;
   EXPECT_EQ(r.out, "");
-  EXPECT_EQ(r.err, "unstack: error: no Kinect found (libfreenect sees 0 device(s); asked for #0)\n");
+  EXPECT_EQ(r.err,
+            "unstack: error: no Kinect found (libfreenect sees 0 device(s); asked for #0)\n");
 }
 
 // The recorded frames arrive with the same pixels as the file reader gives (live mode may drop a
@@ -137,8 +138,7 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
         registrar.register_depth(converter.convert(*rec.read(it->second).raw_disparity())));
     EXPECT_DOUBLE_EQ(events[i]["valid_depth"].get<double>(), expected) << i;
   }
-  EXPECT_NE(r.err.find("end of stream: end of the fakenect recording"), std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("end of stream: end of the fakenect recording"), std::string::npos) << r.err;
   // The recording lasts 1.6 s; start-up and exit add a few seconds at most.
   EXPECT_LT(r.seconds, 15.0);
   EXPECT_EQ(stats["frames"], events.size());
@@ -169,9 +169,8 @@ TEST(Live, StallIsADeviceErrorWithinTheTimeout) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
   const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, 3.0);
-  auto r = run(under_fakenect(dump, "--on-stall error --timeout 0.4 --stats " +
-                                        (t / "s.json").string()),
-               t);
+  auto r = run(
+      under_fakenect(dump, "--on-stall error --timeout 0.4 --stats " + (t / "s.json").string()), t);
   EXPECT_EQ(r.exit_code, 5) << r.err;
   const auto events = json_lines(r.out);
   EXPECT_NE(r.err.find("unstack: error: Kinect #0 stalled: no depth frame for 400 ms\n"),
@@ -197,10 +196,10 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  const auto r = run(under_fakenect(testing::real_data("openiss-desk"),
-                                    "--timeout 0.3 --no-events --trace " +
-                                        (t / "trace.json").string()),
-                     t);
+  const auto r =
+      run(under_fakenect(testing::real_data("openiss-desk"),
+                         "--timeout 0.3 --no-events --trace " + (t / "trace.json").string()),
+          t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(json_lines(r.out).empty());
   std::ifstream in(t / "trace.json");
@@ -217,7 +216,7 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
     }
     if (e["ph"] == "M" && e["name"] == "thread_name" && e["args"]["name"] == "depth") named = true;
   }
-  EXPECT_GE(frames.size(), 45u);  // live mode may drop a frame on a busy machine
+  EXPECT_GE(frames.size(), 45u);    // live mode may drop a frame on a busy machine
   EXPECT_EQ(calls, frames.size());  // one depth call per frame
   EXPECT_TRUE(named);
 }
@@ -234,10 +233,10 @@ TEST(ReplayPipeline, GraphMatchesSequentialAndWritesStats) {
   };
   const auto seq = run(std::string(UNSTACK_EXE) + " replay " + src + " --frames --runner seq", t);
   ASSERT_EQ(seq.exit_code, 0) << seq.err;
-  const auto graph = run(std::string(UNSTACK_EXE) + " replay " + src +
-                             " --frames --runner graph --threads 2 --stats " +
-                             (t / "g.json").string(),
-                         t);
+  const auto graph =
+      run(std::string(UNSTACK_EXE) + " replay " + src +
+              " --frames --runner graph --threads 2 --stats " + (t / "g.json").string(),
+          t);
   ASSERT_EQ(graph.exit_code, 0) << graph.err;
   const auto a = strip(json_lines(seq.out));
   ASSERT_EQ(a.size(), 50u);
@@ -248,8 +247,8 @@ TEST(ReplayPipeline, GraphMatchesSequentialAndWritesStats) {
   EXPECT_EQ(stats["dropped"], 0);
   EXPECT_EQ(stats["threads"], 2);
   EXPECT_EQ(stats["stages"]["depth"]["count"], 50);
-  const auto paced = run(std::string(UNSTACK_EXE) + " replay " + src +
-                             " --rate recorded --stats " + (t / "p.json").string(),
+  const auto paced = run(std::string(UNSTACK_EXE) + " replay " + src + " --rate recorded --stats " +
+                             (t / "p.json").string(),
                          t);
   ASSERT_EQ(paced.exit_code, 0) << paced.err;
   std::ifstream pin(t / "p.json");

@@ -36,7 +36,8 @@ class FakeSource final : public FrameSource {
     std::vector<std::uint16_t> px(static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_));
     const int invalid_every = 2 + static_cast<int>(i_ % 7);
     for (std::size_t k = 0; k < px.size(); ++k) {
-      px[k] = static_cast<int>(k) % invalid_every == 0 ? 2047 : static_cast<std::uint16_t>(raw(rng));
+      px[k] =
+          static_cast<int>(k) % invalid_every == 0 ? 2047 : static_cast<std::uint16_t>(raw(rng));
     }
     FrameData d;
     d.sequence = i_;
@@ -142,13 +143,14 @@ std::vector<nlohmann::json> events_of(std::size_t frames, RunOptions o) {
   std::vector<nlohmann::json> events;
   const auto p = make_pipeline(src.info().calibration);
   const auto r = run_bounded([&] {
-    return run(src, p,
-               [&](const FrameContext& ctx) {
-                 auto j = frame_event(ctx);
-                 j.erase("latency_ms");  // the only field that may differ between runs
-                 events.push_back(j);
-               },
-               o);
+    return run(
+        src, p,
+        [&](const FrameContext& ctx) {
+          auto j = frame_event(ctx);
+          j.erase("latency_ms");  // the only field that may differ between runs
+          events.push_back(j);
+        },
+        o);
   });
   if (r.error) std::rethrow_exception(r.error);
   EXPECT_EQ(r.dropped, 0u);
@@ -184,7 +186,8 @@ TEST(Pipeline, FramesInFlightAreBounded) {
   o.threads = 4;
   o.max_in_flight = 3;
   const auto r = run_bounded([&] {
-    return run_graph(src, p, [&](const FrameContext&) { inside.fetch_sub(1); }, o);
+    return run_graph(
+        src, p, [&](const FrameContext&) { inside.fetch_sub(1); }, o);
   });
   ASSERT_FALSE(r.error);
   EXPECT_EQ(r.frames, 24u);
@@ -209,12 +212,13 @@ TEST(Pipeline, LiveModeDropsOldestAndCountsDrops) {
     o.drop_when_busy = drop;
     std::vector<std::uint64_t> seqs, admitted;
     const auto r = run_bounded([&] {
-      return run_graph(src, p,
-                       [&](const FrameContext& c) {
-                         seqs.push_back(c.frame().sequence());
-                         admitted.push_back(c.admitted());
-                       },
-                       o);
+      return run_graph(
+          src, p,
+          [&](const FrameContext& c) {
+            seqs.push_back(c.frame().sequence());
+            admitted.push_back(c.admitted());
+          },
+          o);
     });
     ASSERT_FALSE(r.error);
     EXPECT_EQ(r.frames + r.dropped, kFrames) << drop;
@@ -223,7 +227,7 @@ TEST(Pipeline, LiveModeDropsOldestAndCountsDrops) {
     EXPECT_EQ(std::adjacent_find(seqs.begin(), seqs.end()), seqs.end());
     for (std::size_t i = 0; i < admitted.size(); ++i) EXPECT_EQ(admitted[i], i);
     if (drop) {
-      EXPECT_GT(r.dropped, 5u);   // 12 ms per frame against a frame every 2 ms
+      EXPECT_GT(r.dropped, 5u);             // 12 ms per frame against a frame every 2 ms
       EXPECT_EQ(seqs.back(), kFrames - 1);  // the newest frame is never the one dropped
     } else {
       EXPECT_EQ(r.dropped, 0u);
