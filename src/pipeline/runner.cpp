@@ -198,10 +198,12 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
             }
           }
           {
+            // Notified under the lock: once the feeder has seen the last completion through `mu`
+            // (after wait_for_all) no worker touches `cv` any more, and TSan can see that too.
             std::lock_guard lock(mu);
             completions.fetch_add(1);
+            cv.notify_all();
           }
-          cv.notify_all();
           return flow::continue_msg{};
         });
     flow::make_edge(*prev, *out);
