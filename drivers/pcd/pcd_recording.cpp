@@ -184,6 +184,7 @@ class PcdRecording final : public IndexedRecording {
     std::uint64_t width = 0, height = 1, points = 0;
     bool have_points = false;
     std::vector<std::uint64_t> sizes, counts;
+    std::size_t fields = 0, types = 0;
     std::string data, line;
     for (int n = 0; !data.size() && std::getline(in, line); ++n) {
       if (n >= 64) throw bad("no DATA line in the first 64 lines");
@@ -209,7 +210,13 @@ class PcdRecording final : public IndexedRecording {
       else if (key == "POINTS") points = numbers()[0], have_points = true;
       else if (key == "SIZE") sizes = numbers();
       else if (key == "COUNT") counts = numbers();
-      else if (key == "DATA" && !(ss >> data)) throw bad("DATA without an encoding");
+      else if (key == "FIELDS" || key == "TYPE") {
+        std::size_t n = 0;
+        for (std::string token; ss >> token;) ++n;
+        (key == "FIELDS" ? fields : types) = n;
+      } else if (key == "DATA" && !(ss >> data)) {
+        throw bad("DATA without an encoding");
+      }
     }
     if (data.empty()) throw bad("no DATA line");
     if (width > kMaxPoints || height > kMaxPoints || width * height > kMaxPoints ||
@@ -217,7 +224,11 @@ class PcdRecording final : public IndexedRecording {
       throw bad("absurd number of points");
     }
     if (!have_points) points = width * height;
-    if (!counts.empty() && counts.size() != sizes.size()) throw bad("SIZE and COUNT differ in length");
+    // PCL sizes the cloud from these lines; without them its point size is not this one.
+    if (fields == 0 || sizes.size() != fields || types != fields ||
+        (!counts.empty() && counts.size() != fields)) {
+      throw bad("FIELDS, SIZE, TYPE and COUNT must be present and name the same number of fields");
+    }
     std::uint64_t point_step = 0;
     for (std::size_t i = 0; i < sizes.size(); ++i) {
       const std::uint64_t count = counts.empty() ? 1 : counts[i];

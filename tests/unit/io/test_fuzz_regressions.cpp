@@ -116,6 +116,20 @@ TEST(FuzzRegressions, PcdHeaderDeclaringMorePointsThanTheFileHoldsIsAnInputError
       << binary;
 }
 
+// The pre-check computes the point size from SIZE and COUNT as PCL does; a header without them,
+// or with lists of different lengths, would let PCL size the cloud differently, so it is refused.
+TEST(FuzzRegressions, PcdHeaderWithoutSizesIsAnInputError) {
+  const std::string what = pcd_error(
+      "VERSION 0.7\nFIELDS x y z\nTYPE F F F\nWIDTH 4\nHEIGHT 4\nPOINTS 16\nDATA ascii\n");
+  EXPECT_NE(what.find("FIELDS, SIZE, TYPE and COUNT must be present and name the same number"),
+            std::string::npos)
+      << what;
+  EXPECT_NE(pcd_error("VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 4\nHEIGHT 4\n"
+                      "POINTS 16\nDATA ascii\n")
+                .find("FIELDS, SIZE, TYPE and COUNT"),
+            std::string::npos);
+}
+
 // fuzz_tum: a depth.txt file name with NUL bytes ("1. \0\0d1.pn://.5") reached the frame reader;
 // InputError::what() (a C string) stopped at the NUL, and rethrowing it as a FrameError cut the
 // message at the path's length: std::out_of_range escaped next(). The list parser now rejects
