@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <span>
 
 namespace unstack::synth {
 
@@ -104,17 +105,16 @@ bool cylinder_interval(const Vector3f& o, const Vector3f& d, float r, float hh, 
   return true;
 }
 
-// First hit with t > tmin of a ray starting outside the solid; false when none.
-bool intersect(const Prim& P, const Vector3f& o_D, const Vector3f& d_D, float tmin, Hit& hit) {
-  if (P.shape == Shape::kHalfSpace) {  // only the height above the plane matters
-    const float oz = P.Rt.row(2).dot(o_D - P.p), dz = P.Rt.row(2).dot(d_D);
-    if (oz <= 0 || dz >= 0) return false;
-    hit.t = -oz / dz;
-    hit.n_local = Vector3f(0, 0, 1);
-    return hit.t > tmin;
-  }
-  const Vector3f o = P.Rt * (o_D - P.p);
-  const Vector3f d = P.Rt * d_D;
+// Half-space hit from the ray origin's height oz above the plane and the direction's dz.
+inline bool intersect_plane(float oz, float dz, float tmin, Hit& hit) {
+  if (oz <= 0 || dz >= 0) return false;
+  hit.t = -oz / dz;
+  hit.n_local = Vector3f(0, 0, 1);
+  return hit.t > tmin;
+}
+
+// First hit with t > tmin of a solid (not a half-space), the ray (o, d) in the primitive frame.
+bool intersect_local(const Prim& P, const Vector3f& o, const Vector3f& d, float tmin, Hit& hit) {
   Hit in, out;
   switch (P.shape) {
     case Shape::kHalfSpace:
@@ -167,6 +167,14 @@ bool intersect(const Prim& P, const Vector3f& o_D, const Vector3f& d_D, float tm
   return false;
 }
 
+// First hit with t > tmin of a ray starting outside the solid; false when none.
+bool intersect(const Prim& P, const Vector3f& o_D, const Vector3f& d_D, float tmin, Hit& hit) {
+  if (P.shape == Shape::kHalfSpace) {  // only the height above the plane matters
+    return intersect_plane(P.Rt.row(2).dot(o_D - P.p), P.Rt.row(2).dot(d_D), tmin, hit);
+  }
+  return intersect_local(P, P.Rt * (o_D - P.p), P.Rt * d_D, tmin, hit);
+}
+
 // The screen rectangle (inclusive) of a primitive seen from a camera at (R_VD, t_VD) with
 // intrinsics k; whole image when any corner is behind or too near the camera, or for planes.
 // `near` receives a lower bound of the primitive's depth along the view's optical axis.
@@ -215,7 +223,7 @@ struct TileBins {
     near.resize(prims.size());
     std::vector<int> order(prims.size());
     for (std::size_t i = 0; i < prims.size(); ++i) order[i] = static_cast<int>(i);
-    std::vector<std::array<int, 4>> boxes(prims.size());
+    boxes.resize(prims.size());
     for (std::size_t i = 0; i < prims.size(); ++i) {
       boxes[i] = screen_box(prims[i], R_VD, t_VD, k, near[i]);
     }
@@ -236,9 +244,44 @@ struct TileBins {
         }
       }
     }
+    // Flattened (one array and offsets) for the pixel loops.
+    offsets.resize(bins.size() + 1);
+    offsets[0] = 0;
+    for (std::size_t b = 0; b < bins.size(); ++b) {
+      offsets[b + 1] = offsets[b] + static_cast<int>(bins[b].size());
+      flat.insert(flat.end(), bins[b].begin(), bins[b].end());
+    }
   }
-  [[nodiscard]] const std::vector<int>& at(int u, int v) const {
-    return bins[static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile)];
+  [[nodiscard]] std::span<const int> at(int u, int v) const {
+    const auto b = static_cast<std::size_t>((v / kTile) * tiles_x + u / kTile);
+    return {flat.data() + offsets[b], flat.data() + offsets[b + 1]};
+  }
+  std::vector<int> offsets, flat;
+  std::vector<std::array<int, 4>> boxes;  // per primitive, its screen rectangle (inclusive)
+  // Whether pixel (u, v) lies within `margin` pixels of primitive i's screen rectangle: when not,
+  // no ray through (near) that pixel can reach the primitive (the rectangle is conservative).
+  [[nodiscard]] bool covers(std::size_t i, int u, int v, int margin) const {
+    const auto& b = boxes[i];
+    return u >= b[0] - margin && u <= b[1] + margin && v >= b[2] - margin && v <= b[3] + margin;
+  }
+};
+
+// Per primitive, the ray origin of one view in the primitive frame (and its height above a
+// half-space): the same for every pixel of the view.
+struct ViewOrigins {
+  std::vector<Vector3f> o;
+  std::vector<float> oz;
+  ViewOrigins(const std::vector<Prim>& prims, const Vector3f& o_D) {
+    o.resize(prims.size());
+    oz.resize(prims.size());
+    for (std::size_t i = 0; i < prims.size(); ++i) {
+      const Prim& P = prims[i];
+      if (P.shape == Shape::kHalfSpace) {
+        oz[i] = P.Rt.row(2).dot(o_D - P.p);
+      } else {
+        o[i] = P.Rt * (o_D - P.p);
+      }
+    }
   }
 };
 
@@ -250,14 +293,22 @@ struct Nearest {
 
 // Nearest hit among the candidates. `near` are the depth lower bounds of the view whose rays these
 // are (ray parameter = depth along that view's axis), so the sorted solids can stop early.
-Nearest cast(const std::vector<Prim>& prims, const std::vector<float>& near,
-             const std::vector<int>& candidates, const Vector3f& o, const Vector3f& d) {
+Nearest cast(const std::vector<Prim>& prims, const TileBins& bins, int u, int v,
+             const ViewOrigins& origins, const Vector3f& d) {
+  const std::vector<float>& near = bins.near;
   Nearest best;
   Hit h;
-  for (int i : candidates) {
-    const Prim& P = prims[static_cast<std::size_t>(i)];
-    if (P.shape != Shape::kHalfSpace && near[static_cast<std::size_t>(i)] >= best.t) continue;
-    if (intersect(P, o, d, 1e-6f, h) && h.t < best.t) {
+  for (int i : bins.at(u, v)) {
+    const auto ui = static_cast<std::size_t>(i);
+    const Prim& P = prims[ui];
+    bool hit = false;
+    if (P.shape == Shape::kHalfSpace) {
+      hit = intersect_plane(origins.oz[ui], P.Rt.row(2).dot(d), 1e-6f, h);
+    } else {
+      if (near[ui] >= best.t || !bins.covers(ui, u, v, 1)) continue;
+      hit = intersect_local(P, origins.o[ui], P.Rt * d, 1e-6f, h);
+    }
+    if (hit && h.t < best.t) {
       best.t = h.t;
       best.prim = i;
       best.n_local = h.n_local;
@@ -453,6 +504,8 @@ KinectRenderer::KinectRenderer(const Calibration& calibration, RenderOptions opt
           static_cast<float>((u - kd.cx) / kd.fx), static_cast<float>((v - kd.cy) / kd.fy), 1.0f);
     }
   }
+  depth_dirs_.resize(depth_rays_.size());
+  for (std::size_t i = 0; i < depth_rays_.size(); ++i) depth_dirs_[i] = depth_rays_[i].normalized();
   const auto& kc = calib_.rgb;
   const Matrix3f R_DC = calib_.R_CD.transpose().cast<float>();
   rgb_rays_.resize(static_cast<std::size_t>(kc.width * kc.height));
@@ -493,6 +546,8 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
   const Vector3f t_CD = calib_.t_CD.cast<float>();
   const TileBins rgb_bins(prims, R_CD, t_CD, kc);
   const Vector3f rgb_origin_D = -(R_CD.transpose() * t_CD);
+  const ViewOrigins depth_origins(prims, Vector3f::Zero());
+  const ViewOrigins rgb_origins(prims, rgb_origin_D);
   const Vector3f light_D = (T_DW.linear() * opts_.light_W).cast<float>().normalized();
 
   // --- depth camera: nearest surface, projector visibility, then the sensor's errors ---
@@ -508,7 +563,7 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
     for (int u = 0; u < kd.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v * kd.width + u);
       const Vector3f& d = depth_rays_[i];
-      const Nearest hit = cast(prims, depth_bins.near, depth_bins.at(u, v), Vector3f::Zero(), d);
+      const Nearest hit = cast(prims, depth_bins, u, v, depth_origins, d);
       if (hit.prim < 0) continue;
       const Prim& P = prims[static_cast<std::size_t>(hit.prim)];
       const SceneObject& o = scene.objects[static_cast<std::size_t>(P.object)];
@@ -516,7 +571,7 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
       const Vector3f n = P.R * hit.n_local;
       ideal[i] = X.z();
       dlabel[i] = static_cast<std::uint16_t>(o.id);
-      const float c = std::abs(n.dot(d.normalized()));
+      const float c = std::abs(n.dot(depth_dirs_[i]));
       Vector3f to_proj = projector_D_ - X;
       const float dist_proj = to_proj.norm();
       to_proj /= dist_proj;
@@ -526,9 +581,10 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
         float p = c < 0.12f ? 1.0f : (c < 0.3f ? (0.3f - c) / 0.18f * 0.7f : 0.0f);
         // Weak return: far away or lit at a slant by the projector; dark (IR-absorbing) surfaces.
         const float s = std::max(cos_proj, 0.0f) / (X.z() * X.z());
-        p = std::max(p, std::clamp((0.07f - s) / 0.05f, 0.0f, 1.0f));
+        // (The divisions only where the ramps are not at zero: most pixels skip them.)
+        if (s < 0.07f) p = std::max(p, std::clamp((0.07f - s) / 0.05f, 0.0f, 1.0f));
         const auto refl = static_cast<float>(o.material.ir_reflectivity);
-        p = std::max(p, std::clamp((0.35f - refl) / 0.3f, 0.0f, 1.0f) * 0.85f);
+        if (refl < 0.35f) p = std::max(p, std::clamp((0.35f - refl) / 0.3f, 0.0f, 1.0f) * 0.85f);
         // Specular surfaces facing the sensor saturate.
         if (o.material.shiny && c > 0.93f) p = std::max(p, 0.85f);
         surface_drop[i] = p;
@@ -549,6 +605,8 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
               const Prim& B = prims[static_cast<std::size_t>(k)];
               if (B.shape == Shape::kHalfSpace) continue;
               if (proj_bins.near[static_cast<std::size_t>(k)] > Xp.z()) break;
+              // (pu, pv) is X's projection rounded, and start is within a pixel of X on screen.
+              if (!proj_bins.covers(static_cast<std::size_t>(k), pu, pv, 3)) continue;
               if (intersect(B, start, dir, 1e-5f, h) && h.t < 1.0f) {
                 blocked = true;
                 break;
@@ -569,6 +627,24 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
   std::vector<float> lattice(static_cast<std::size_t>(gw * gh));
   for (std::size_t k = 0; k < lattice.size(); ++k) {
     lattice[k] = normal_from_hash(mix64(noise_seed ^ (0xD1B54A32D192ED03ull * (k + 1))));
+  }
+  // The bilinear weights and their norm depend only on the pixel's place within its cell.
+  struct NoiseWeights {
+    float w00, w10, w01, w11, norm;
+  };
+  std::array<NoiseWeights, kNoiseCell * kNoiseCell> noise_w{};
+  for (int sy = 0; sy < kNoiseCell; ++sy) {
+    for (int sx = 0; sx < kNoiseCell; ++sx) {
+      const float gx = static_cast<float>(sx) / kNoiseCell,
+                  gy = static_cast<float>(sy) / kNoiseCell;
+      const float fx = gx, fy = gy;
+      NoiseWeights& w = noise_w[static_cast<std::size_t>(sy * kNoiseCell + sx)];
+      w.w00 = (1 - fx) * (1 - fy);
+      w.w10 = fx * (1 - fy);
+      w.w01 = (1 - fx) * fy;
+      w.w11 = fx * fy;
+      w.norm = std::sqrt(w.w00 * w.w00 + w.w10 * w.w10 + w.w01 * w.w01 + w.w11 * w.w11);
+    }
   }
   std::vector<std::uint16_t> raw(nd, 2047);
   // DisparityModel::to_raw without its per-call checks: the valid raw values are found once.
@@ -599,15 +675,11 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
       }
       double zn = z;
       if (opts_.depth_noise) {
-        const float gx = static_cast<float>(u) / kNoiseCell,
-                    gy = static_cast<float>(v) / kNoiseCell;
-        const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
-        const float fx = gx - static_cast<float>(ix), fy = gy - static_cast<float>(iy);
-        const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy,
-                    w11 = fx * fy;
+        const int ix = u / kNoiseCell, iy = v / kNoiseCell;
+        const NoiseWeights& w =
+            noise_w[static_cast<std::size_t>((v % kNoiseCell) * kNoiseCell + u % kNoiseCell)];
         const float* g = &lattice[static_cast<std::size_t>(iy * gw + ix)];
-        const float n = (w00 * g[0] + w10 * g[1] + w01 * g[gw] + w11 * g[gw + 1]) /
-                        std::sqrt(w00 * w00 + w10 * w10 + w01 * w01 + w11 * w11);
+        const float n = (w.w00 * g[0] + w.w10 * g[1] + w.w01 * g[gw] + w.w11 * g[gw + 1]) / w.norm;
         zn += axial_sigma(z) * n;
       }
       if (zn <= 0.0) continue;
@@ -627,7 +699,7 @@ RenderedFrame KinectRenderer::render(const Scene& scene, std::uint64_t noise_see
     for (int u = 0; u < kc.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v * kc.width + u);
       const Vector3f& d = rgb_rays_[i];
-      const Nearest hit = cast(prims, rgb_bins.near, rgb_bins.at(u, v), rgb_origin_D, d);
+      const Nearest hit = cast(prims, rgb_bins, u, v, rgb_origins, d);
       Vector3f col(0.05f, 0.05f, 0.05f);
       if (hit.prim >= 0) {
         const Prim& P = prims[static_cast<std::size_t>(hit.prim)];

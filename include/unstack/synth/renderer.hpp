@@ -64,6 +64,7 @@ class KinectRenderer {
   RenderOptions opts_;
   Eigen::Vector3f projector_D_;
   std::vector<Eigen::Vector3f> depth_rays_;  ///< K_D^-1 (u, v, 1): z = 1, so t is depth
+  std::vector<Eigen::Vector3f> depth_dirs_;  ///< depth_rays_ normalised
   std::vector<Eigen::Vector3f> rgb_rays_;    ///< R_CD^T K_C^-1 (u, v, 1), in D
 };
 
