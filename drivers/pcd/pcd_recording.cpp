@@ -122,6 +122,10 @@ class PcdRecording final : public IndexedRecording {
     }
     const auto* fz = field(c, "z");
     const auto* frgb = field(c, "rgba") ? field(c, "rgba") : field(c, "rgb");
+    // Packed colour is read as 4 bytes: a 1- or 2-byte `rgb` field would read past the point.
+    if (frgb != nullptr && (pcl::getFieldSize(frgb->datatype) != 4 || frgb->offset + 4 > c.point_step)) {
+      throw FrameError(path, "field '" + frgb->name + "' is not a packed 4-byte colour", frame_no);
+    }
     const auto* flabel = field(c, "label");
     const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
     std::vector<float> depth(n, 0.0f);
@@ -307,7 +311,7 @@ class PcdRecording final : public IndexedRecording {
     }
     for (const char* name : {"x", "y", "z"}) {
       const auto* f = field(c, name);
-      if (f == nullptr || f->datatype != pcl::PCLPointField::FLOAT32) {
+      if (f == nullptr || f->datatype != pcl::PCLPointField::FLOAT32 || f->offset + 4 > c.point_step) {
         throw FrameError(path, std::string("no float field '") + name + "'", frame_no);
       }
     }

@@ -130,6 +130,28 @@ TEST(FuzzRegressions, PcdHeaderWithoutSizesIsAnInputError) {
             std::string::npos);
 }
 
+// fuzz_pcd (heap-buffer-overflow, read): an `rgba` field of 1 byte (SIZE 1, TYPE U) at the end of
+// the point; the frame reader copied 4 bytes of packed colour from it, past the last point.
+TEST(FuzzRegressions, PcdColourFieldOfOneByteIsAFrameError) {
+  const TempDir dir;
+  const auto path = dir / "cloud.pcd";
+  std::string body;
+  for (int i = 0; i < 16; ++i) body += std::to_string(0.1 * (i % 4 - 1.5)) + " " +
+                                       std::to_string(0.1 * (i / 4 - 1.5)) + " 1.0 7\n";
+  std::ofstream(path) << "VERSION 0.7\nFIELDS x y z rgba\nSIZE 4 4 4 1\nTYPE F F F U\n"
+                         "COUNT 1 1 1 1\nWIDTH 4\nHEIGHT 4\nPOINTS 16\nDATA ascii\n" << body;
+  const auto rec = open_pcd(path);
+  try {
+    (void)rec->next();
+    FAIL() << "a 1-byte colour field was read as 4 bytes";
+  } catch (const FrameError& e) {
+    EXPECT_EQ(e.path(), path.string());
+    EXPECT_NE(std::string(e.what()).find("field 'rgba' is not a packed 4-byte colour"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // fuzz_tum: a depth.txt file name with NUL bytes ("1. \0\0d1.pn://.5") reached the frame reader;
 // InputError::what() (a C string) stopped at the NUL, and rethrowing it as a FrameError cut the
 // message at the path's length: std::out_of_range escaped next(). The list parser now rejects
