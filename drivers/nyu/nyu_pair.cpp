@@ -49,19 +49,6 @@ class NyuPair final : public IndexedRecording {
 
 }  // namespace
 
-std::optional<Frame> IndexedRecording::next() {
-  if (cursor_ >= size()) return std::nullopt;
-  return read(cursor_++);
-}
-
-void IndexedRecording::seek(std::size_t index) {
-  if (index > size()) {
-    throw std::out_of_range("seek to frame " + std::to_string(index) + " of " +
-                            std::to_string(size()));
-  }
-  cursor_ = index;
-}
-
 std::unique_ptr<Recording> open_nyu_pair(const std::filesystem::path& depth_pgm,
                                          const std::filesystem::path& color_ppm,
                                          const std::optional<Calibration>& calibration) {
