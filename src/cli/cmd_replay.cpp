@@ -1,15 +1,12 @@
-// unstack replay SOURCE: plays a recording through the per-frame stages. The stages available so
-// far are depth conversion and registration; later stages plug into the pipeline (src/pipeline).
-#include <nlohmann/json.hpp>
+// unstack replay SOURCE: plays a recording through the pipeline (src/pipeline): the graph runner by
+// default, the sequential one with --runner seq. Stages are composed in run_replay_pipeline().
 
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
 #include "unstack/core/error.hpp"
-#include "unstack/geometry/depth.hpp"
 #include "unstack/io/replay.hpp"
 #include "unstack/pipeline/depth_stage.hpp"
 #include "unstack/pipeline/output.hpp"
@@ -26,22 +23,19 @@ struct ReplayCliOptions {
   bool strict = false;
   std::int64_t max_frames = -1;
   bool frames = false;
-  // Pipeline options (src/pipeline): any of them runs the frames through the pipeline runners.
+  // Pipeline options (src/pipeline): every replay runs through the pipeline's stages.
   bool profile = false;
   std::string stats;
   std::string trace;
-  std::string runner;  // "graph" or "seq"; empty = not asked
+  std::string runner = "graph";  // "graph" (the product) or "seq" (the reference)
   int threads = 0;
   std::size_t in_flight = 0;
-  [[nodiscard]] bool use_pipeline() const {
-    return profile || !stats.empty() || !trace.empty() || !runner.empty();
-  }
 };
 
 // Replay through the pipeline: paced replay drops the oldest unstarted frame when busy (like
 // live), as fast as possible drops nothing.
 int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const SourceInfo& info,
-                        double speed) {
+                        double speed, std::size_t expected_frames) {
   pipeline::Pipeline p;
   p.add(pipeline::DepthStage(info.calibration));
   pipeline::RunOptions ro;
@@ -52,12 +46,17 @@ int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const Sou
   ro.trace = !o.trace.empty();
   ro.should_stop = [] { return interrupted(); };
   const bool events = o.frames;
+  Progress progress("replay", expected_frames);
+  std::size_t done = 0;
+  // The sink runs serially, in frame order, so it may print and count without a lock.
   const auto r = pipeline::run(
       replayer, p,
-      [events](const pipeline::FrameContext& ctx) {
+      [events, &progress, &done](const pipeline::FrameContext& ctx) {
         if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
+        progress.update(++done);
       },
       ro);
+  progress.finish();
   const auto& st = replayer.stats();
   std::fprintf(stderr,
                "replayed %llu frames (%llu corrupt skipped, %llu loops, %llu dropped) in %.3f s, "
@@ -111,49 +110,7 @@ int run_replay(const ReplayCliOptions& o) {
     std::cerr << "unstack: skipped corrupt frame: " << e.what() << "\n";
   });
 
-  if (o.use_pipeline()) return run_replay_pipeline(o, replayer, info, ro.speed);
-
-  const DisparityConverter converter(info.calibration.disparity);
-  const DepthRegistrar registrar(info.calibration);
-  const auto t0 = std::chrono::steady_clock::now();
-  double valid_sum = 0;
-  std::uint64_t n = 0;
-  Progress progress("replay", o.loop ? 0 : rec->size() - o.seek);
-  while (!interrupted()) {
-    auto f = replayer.next();
-    if (!f) break;
-    std::optional<DepthImage> depth;
-    if (f->raw_disparity()) {
-      depth = registrar.register_disparity(*f->raw_disparity(), converter);
-    } else if (f->metric_depth()) {
-      depth = f->metric_depth_grid() == Grid::kRgbCamera ? *f->metric_depth()
-                                                          : registrar.register_depth(*f->metric_depth());
-    }
-    const double valid = depth ? valid_share(*depth) : 0.0;
-    valid_sum += valid;
-    ++n;
-    if (o.frames) {
-      nlohmann::json j{{"frame", f->sequence()},
-                       {"index", f->origin().index},
-                       {"time", f->host_time()},
-                       {"rgb", f->rgb().has_value()},
-                       {"valid_depth", valid}};
-      std::cout << j.dump() << "\n" << std::flush;
-    }
-    progress.update(static_cast<std::size_t>(n));
-  }
-  progress.finish();
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto& st = replayer.stats();
-  std::fprintf(stderr,
-               "replayed %llu frames (%llu corrupt skipped, %llu loops) in %.3f s, %.1f frames/s, "
-               "mean valid registered depth %.1f %%\n",
-               static_cast<unsigned long long>(n), static_cast<unsigned long long>(st.corrupt),
-               static_cast<unsigned long long>(st.loops), elapsed,
-               elapsed > 0 ? static_cast<double>(n) / elapsed : 0.0,
-               n ? 100.0 * valid_sum / static_cast<double>(n) : 0.0);
-  if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
-  return 0;
+  return run_replay_pipeline(o, replayer, info, ro.speed, o.loop ? 0 : rec->size() - o.seek);
 }
 
 }  // namespace
@@ -181,14 +138,13 @@ UNSTACK_COMMAND(replay, "Replay a recording through the pipeline (pacing, loopin
                   app.add_flag("--strict", o->strict, "A corrupt frame is fatal (exit 3), not skipped");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
                   app.add_flag("--frames", o->frames, "Print one JSON line per frame on stdout");
-                  app.add_flag("--profile", o->profile,
-                               "Run through the pipeline; print per-stage latency at the end");
-                  app.add_option("--stats", o->stats,
-                                 "Run through the pipeline; write the run summary JSON to FILE");
-                  app.add_option("--trace", o->trace,
-                                 "Run through the pipeline; write a Chrome trace-event JSON");
+                  app.add_flag("--profile", o->profile, "Print per-stage latency at the end");
+                  app.add_option("--stats", o->stats, "Write the run summary JSON to FILE");
+                  app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON to FILE");
                   app.add_option("--runner", o->runner,
-                                 "Pipeline runner: graph (oneTBB flow graph) or seq")
+                                 "graph (oneTBB flow graph, the default) or seq (sequential "
+                                 "reference)")
+                      ->capture_default_str()
                       ->check(CLI::IsMember({"graph", "seq"}));
                   app.add_option("--threads", o->threads, "Graph worker threads (0 = all cores)")
                       ->check(CLI::NonNegativeNumber);
