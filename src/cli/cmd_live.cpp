@@ -14,7 +14,7 @@
 #include "cli/common.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/drivers/freenect.hpp"
-#include "unstack/pipeline/depth_stage.hpp"
+#include "unstack/pipeline/stages.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/runner.hpp"
 
@@ -72,8 +72,7 @@ int run_live(const LiveCliOptions& o) {
   LiveStats live_stats;
   {
     LiveSource source(lo);  // throws DeviceError (exit 5) when there is no Kinect
-    pipeline::Pipeline p;
-    p.add(pipeline::DepthStage(source.info().calibration));
+    pipeline::Pipeline p = pipeline::make_frame_pipeline(source.info().calibration);
 
     pipeline::RunOptions ro;
     ro.runner =

@@ -1,5 +1,5 @@
 // unstack replay SOURCE: plays a recording through the pipeline (src/pipeline): the graph runner by
-// default, the sequential one with --runner seq. Stages are composed in run_replay_pipeline().
+// default, the sequential one with --runner seq. Stages are composed once, in pipeline/stages.hpp.
 
 #include <cstdio>
 #include <iostream>
@@ -8,7 +8,7 @@
 #include "cli/common.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/io/replay.hpp"
-#include "unstack/pipeline/depth_stage.hpp"
+#include "unstack/pipeline/stages.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/runner.hpp"
 
@@ -36,8 +36,7 @@ struct ReplayCliOptions {
 // live), as fast as possible drops nothing.
 int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const SourceInfo& info,
                         double speed, std::size_t expected_frames) {
-  pipeline::Pipeline p;
-  p.add(pipeline::DepthStage(info.calibration));
+  pipeline::Pipeline p = pipeline::make_frame_pipeline(info.calibration);
   pipeline::RunOptions ro;
   ro.runner = o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;
   ro.threads = o.threads;
