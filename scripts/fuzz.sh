@@ -21,6 +21,9 @@ targets=("$@")
 declare -A max_len=([pnm]=4096 [dump_name]=128 [fakenect]=8192 [tum]=16384 [pcd]=8192
                     [calibration]=4096 [relations]=8192)
 
+# The project's packages plus clang and its libFuzzer / sanitizer runtimes.
+UNSTACK_SKIP_BUILD=1 UNSTACK_EXTRA_PACKAGES="clang libclang-rt-14-dev" scripts/setup.sh
+
 build=build-fuzz
 [ -f "$build/build.ninja" ] || cmake --preset fuzz >/dev/null
 cmake --build "$build" --target unstack_fuzzers -j "${UNSTACK_FUZZ_JOBS:-$(nproc)}"

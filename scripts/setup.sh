@@ -4,6 +4,7 @@
 #   scripts/setup.sh            packages + Release build in build/
 #   UNSTACK_BUILD_DIR=dir scripts/setup.sh   another build folder
 #   UNSTACK_SKIP_BUILD=1 scripts/setup.sh    packages only
+#   UNSTACK_EXTRA_PACKAGES="a b" scripts/setup.sh   more packages (scripts/fuzz.sh asks for clang)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,6 +15,8 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+# shellcheck disable=SC2206  # a space-separated list, split on purpose
+packages+=(${UNSTACK_EXTRA_PACKAGES:-})
 
 missing=()
 for p in "${packages[@]}"; do
