@@ -16,18 +16,6 @@ namespace unstack {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-/// The message of `e` without its "path: " prefix, to rethrow it as a FrameError of one frame.
-/// what() is a C string: a path with a NUL byte makes it shorter than the path, so check.
-std::string message_of(const InputError& e) {
-  const std::string what = e.what();
-  const std::string prefix = e.path() + ": ";
-  return what.starts_with(prefix) ? what.substr(prefix.size()) : what;
-}
-
-}  // namespace
-
 std::optional<DumpEntry> parse_dump_name(const std::string& name) {
   // <type>-<host time>-<device timestamp>.<ext>
   if (name.size() < 7 || name[1] != '-') return std::nullopt;
@@ -214,7 +202,7 @@ Frame FakenectRecording::read(std::size_t index) const {
       f.labels = LabelImage(m.cols, m.rows, std::move(px));
     }
   } catch (const InputError& e) {
-    throw FrameError(e.path(), message_of(e), frame_no);
+    throw FrameError(e, frame_no);
   }
   return Frame(std::move(f));
 }

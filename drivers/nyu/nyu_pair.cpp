@@ -6,15 +6,6 @@ namespace unstack {
 
 namespace {
 
-/// The message of `e` without its "path: " prefix, to rethrow it as a FrameError of one frame.
-/// what() is a C string: a path with a NUL byte makes it shorter than the path, so check.
-std::string message_of(const InputError& e) {
-  const std::string what = e.what();
-  const std::string prefix = e.path() + ": ";
-  return what.starts_with(prefix) ? what.substr(prefix.size()) : what;
-}
-
-
 class NyuPair final : public IndexedRecording {
  public:
   NyuPair(std::filesystem::path depth, std::filesystem::path color,
@@ -37,8 +28,7 @@ class NyuPair final : public IndexedRecording {
       f.raw_disparity = pnm::read_p5_u16le(depth_.string(), c.depth.width, c.depth.height);
       f.rgb = pnm::read_p6(color_.string(), c.rgb.width, c.rgb.height);
     } catch (const InputError& e) {
-      throw FrameError(e.path(), message_of(e),
-                       static_cast<std::int64_t>(index));
+      throw FrameError(e, static_cast<std::int64_t>(index));
     }
     return Frame(std::move(f));
   }

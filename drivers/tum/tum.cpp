@@ -18,14 +18,6 @@ Intrinsics tum_default_intrinsics() { return {525.0, 525.0, 319.5, 239.5, 640, 4
 
 namespace {
 
-/// The message of `e` without its "path: " prefix, to rethrow it as a FrameError of one frame.
-/// what() is a C string: a path with a NUL byte makes it shorter than the path, so check.
-std::string message_of(const InputError& e) {
-  const std::string what = e.what();
-  const std::string prefix = e.path() + ": ";
-  return what.starts_with(prefix) ? what.substr(prefix.size()) : what;
-}
-
 struct Listed {
   double time = 0;
   std::string file;
@@ -123,8 +115,7 @@ class TumRecording final : public IndexedRecording {
         f.rgb_host_time = p.color_time;
       }
     } catch (const InputError& e) {
-      throw FrameError(e.path(), message_of(e),
-                       static_cast<std::int64_t>(index));
+      throw FrameError(e, static_cast<std::int64_t>(index));
     }
     return Frame(std::move(f));
   }

@@ -11,7 +11,8 @@ std::string where(const std::string& path, std::optional<std::int64_t> frame) {
 }  // namespace
 
 InputError::InputError(std::string path, const std::string& what, std::optional<std::int64_t> frame)
-    : Error(where(path, frame) + ": " + what), path_(std::move(path)), frame_(frame) {}
+    : Error(where(path, frame) + ": " + what), path_(std::move(path)), message_(what),
+      frame_(frame) {}
 
 ConfigError::ConfigError(std::string path, std::string key, const std::string& what)
     : Error(path + ": " + (key.empty() ? std::string() : "key '" + key + "': ") + what),

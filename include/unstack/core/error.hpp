@@ -35,10 +35,13 @@ class InputError : public Error {
   InputError(std::string path, const std::string& what, std::optional<std::int64_t> frame = {});
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
   [[nodiscard]] std::optional<std::int64_t> frame() const noexcept { return frame_; }
+  /// The fault alone, without the path and frame that what() puts before it.
+  [[nodiscard]] const std::string& message() const noexcept { return message_; }
   [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kInput; }
 
  private:
   std::string path_;
+  std::string message_;
   std::optional<std::int64_t> frame_;
 };
 
@@ -47,6 +50,9 @@ class InputError : public Error {
 class FrameError : public InputError {
  public:
   using InputError::InputError;
+  /// The fault of one file read for frame `frame` (same path and message, now with the frame).
+  FrameError(const InputError& cause, std::int64_t frame)
+      : InputError(cause.path(), cause.message(), frame) {}
 };
 
 /// A configuration or calibration value is invalid: `key` is the dotted path, e.g. `rgb.fx`.
