@@ -8,6 +8,7 @@
 #include "cli/common.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/io/fakenect.hpp"
+#include "unstack/io/replay.hpp"
 
 namespace unstack::cli {
 namespace {
@@ -32,21 +33,19 @@ int run_convert(const ConvertOptions& o) {
   // Write beside the destination and rename at the end: DIR is complete or absent.
   const fs::path partial = out.string() + ".partial-" + std::to_string(getpid());
   std::optional<FakenectWriter> writer;
-  std::size_t corrupt = 0;
   Progress progress("convert", rec->size());
+  ReplayOptions ro;  // as fast as possible, once through
+  ro.strict = o.strict;
+  Replayer frames(*rec, ro);
+  frames.on_problem([](const FrameError& e) {
+    std::cerr << "unstack: skipped corrupt frame: " << e.what() << "\n";
+  });
   try {
-    for (std::size_t i = 0; i < rec->size() && !interrupted(); ++i) {
-      progress.update(i);
-      std::optional<Frame> f;
-      try {
-        f = rec->next();
-      } catch (const FrameError& e) {
-        ++corrupt;
-        std::cerr << "unstack: skipped corrupt frame: " << e.what() << "\n";
-        if (o.strict) throw;
-        continue;
-      }
+    std::size_t done = 0;
+    while (!interrupted()) {
+      const std::optional<Frame> f = frames.next();
       if (!f) break;
+      progress.update(++done);
       if (!writer) {
         // Depth that is already registered keeps its grid: the dump's calibration says so.
         Calibration c = rec->info().calibration;
@@ -77,7 +76,9 @@ int run_convert(const ConvertOptions& o) {
   if (fs::exists(out)) fs::remove(out);  // the empty folder checked above
   fs::rename(partial, out);
   std::cout << "wrote " << written << " frames to " << out.string();
-  if (corrupt) std::cout << " (" << corrupt << " corrupt frames skipped)";
+  if (const auto corrupt = frames.stats().corrupt) {
+    std::cout << " (" << corrupt << " corrupt frames skipped)";
+  }
   std::cout << "\n";
   return 0;
 }

@@ -8,6 +8,7 @@
 #include "cli/common.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/geometry/depth.hpp"
+#include "unstack/io/replay.hpp"
 
 namespace unstack::cli {
 namespace {
@@ -22,23 +23,16 @@ int run_info(const InfoOptions& o) {
   auto rec = open_source(o.source);
   const SourceInfo& info = rec->info();
   std::vector<std::string> problems = info.problems;
-  std::size_t frames = 0, corrupt = 0, with_rgb = 0, with_accel = 0, with_labels = 0;
+  std::size_t frames = 0, with_rgb = 0, with_accel = 0, with_labels = 0;
   double valid_sum = 0;
   int dw = 0, dh = 0, cw = 0, ch = 0;
   Eigen::Vector3d gravity_sum = Eigen::Vector3d::Zero();
   std::size_t gravity_n = 0;
   Progress progress("info", rec->size());
-  for (std::size_t i = 0; i < rec->size(); ++i) {
-    progress.update(i);
-    std::optional<Frame> f;
-    try {
-      f = rec->next();
-    } catch (const FrameError& e) {
-      ++corrupt;
-      problems.emplace_back(e.what());
-      continue;
-    }
-    if (!f) break;
+  Replayer replayer(*rec, ReplayOptions{});  // as fast as possible, once, corrupt frames skipped
+  replayer.on_problem([&problems](const FrameError& e) { problems.emplace_back(e.what()); });
+  while (const std::optional<Frame> f = replayer.next()) {
+    progress.update(frames);
     ++frames;
     if (f->raw_disparity()) {
       dw = f->raw_disparity()->width();
@@ -75,6 +69,7 @@ int run_info(const InfoOptions& o) {
   j["calibration"] = info.calibration.name;
   j["frames"] = n;
   j["frames_read"] = frames;
+  const std::uint64_t corrupt = replayer.stats().corrupt;
   j["frames_corrupt"] = corrupt;
   j["timing"] = info.has_timing;
   if (info.has_timing) {
@@ -99,7 +94,8 @@ int run_info(const InfoOptions& o) {
   } else {
     std::printf("source        %s (%s)\n", info.location.c_str(), info.kind.c_str());
     std::printf("calibration   %s\n", info.calibration.name.c_str());
-    std::printf("frames        %zu (%zu read, %zu corrupt, %zu with RGB)\n", n, frames, corrupt, with_rgb);
+    std::printf("frames        %zu (%zu read, %llu corrupt, %zu with RGB)\n", n, frames,
+                static_cast<unsigned long long>(corrupt), with_rgb);
     if (info.has_timing) {
       std::printf("duration      %.3f s, %.2f Hz\n", duration, rate);
     } else {
