@@ -2,3 +2,8 @@ add_library(unstack_support relations.cpp relations_json.cpp inference.cpp order
 target_link_libraries(unstack_support PUBLIC unstack_core
                       PRIVATE unstack_warnings nlohmann_json::nlohmann_json)
 target_sources(unstack_support PRIVATE scene.cpp features.cpp)  # H3: scene geometry, pair features
+# H3: support scenes from synthetic frames with their ground truth (kept out of unstack_support,
+# which unstack_synth links).
+add_library(unstack_support_synth synth_scene.cpp)
+target_link_libraries(unstack_support_synth PUBLIC unstack_support unstack_synth unstack_depth
+                      PRIVATE unstack_warnings)

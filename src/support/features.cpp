@@ -76,7 +76,7 @@ double contact_tolerance(const Scene& scene, RegionId a, RegionId b) {
 bool is_stable(const SceneRegion& region) {
   if (region.is_plane()) return true;
   if (region.base.empty()) return false;
-  return signed_distance(region.base, region.centroid.head<2>()) >= -kStabilityTolerance;
+  return poly::signed_distance(region.base, region.centroid.head<2>()) >= -kStabilityTolerance;
 }
 
 PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
@@ -98,14 +98,14 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   const double a_area = A.footprint_area;
   if (a_area > 0) {
     set(PairFeature::kHorizontalSupportShare,
-        std::clamp(polygon_area(intersect_convex(A.footprint, B.top_footprint)) / a_area, 0.0, 1.0));
+        std::clamp(poly::area(poly::intersect(A.footprint, B.support_polygon)) / a_area, 0.0, 1.0));
     set(PairFeature::kFootprintShare,
-        std::clamp(polygon_area(intersect_convex(A.footprint, B.footprint)) / a_area, 0.0, 1.0));
+        std::clamp(poly::area(poly::intersect(A.footprint, B.footprint)) / a_area, 0.0, 1.0));
   } else {
     // A degenerate footprint (a wall, a few points): whether its centroid lies over B.
     const Eigen::Vector2d c = A.centroid.head<2>();
-    set(PairFeature::kHorizontalSupportShare, signed_distance(B.top_footprint, c) >= 0 ? 1.0 : 0.0);
-    set(PairFeature::kFootprintShare, signed_distance(B.footprint, c) >= 0 ? 1.0 : 0.0);
+    set(PairFeature::kHorizontalSupportShare, poly::signed_distance(B.support_polygon, c) >= 0 ? 1.0 : 0.0);
+    set(PairFeature::kFootprintShare, poly::signed_distance(B.footprint, c) >= 0 ? 1.0 : 0.0);
   }
   const std::uint32_t ab_contact = scene.contact[ai * n + bi];
   const std::uint32_t ba_contact = scene.contact[bi * n + ai];
@@ -137,7 +137,7 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
 
   // Min distance between the samples (pruned by the distance to B's box), and where A touches B.
   double best = std::numeric_limits<double>::infinity();
-  double contact_h = 0.0;
+  double contact_h = 1.0;
   std::size_t contact_n = 0;
   const double a_height = std::max(A.top - A.bottom, 0.01);
   for (const auto& p : A.points) {
@@ -148,7 +148,7 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
     const double m = std::sqrt(m2);
     best = std::min(best, m);
     if (m <= tol) {
-      contact_h += std::clamp((p.z() - A.bottom) / a_height, 0.0, 1.0);
+      contact_h = std::min(contact_h, std::clamp((p.z() - A.bottom) / a_height, 0.0, 1.0));
       ++contact_n;
     }
   }
@@ -158,7 +158,7 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
     for (const auto& p : A.points) best = std::min(best, box_distance(p, B.box_min, B.box_max));
   }
   set(PairFeature::kMinDistance, cap(best));
-  set(PairFeature::kContactHeight, contact_n > 0 ? contact_h / static_cast<double>(contact_n) : -1.0);
+  set(PairFeature::kContactHeight, contact_n > 0 ? contact_h : -1.0);
 
   const std::size_t a_boundary = A.boundary.size();
   set(PairFeature::kBoundaryRatio,
@@ -181,7 +181,7 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
     for (const auto& p : A.points) {
       if (!inside_dop(B, p, eps)) continue;
       if (B.footprint.size() >= 3 &&
-          signed_distance(B.footprint, p.head<2>().cast<double>()) < -eps) {
+          poly::signed_distance(B.footprint, p.head<2>().cast<double>()) < -eps) {
         continue;
       }
       ++inside;
@@ -195,11 +195,11 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
 
   // Ours.
   set(PairFeature::kComOverBTop,
-      B.top_footprint.empty() ? -static_cast<double>(kDistanceCap)
-                              : cap(signed_distance(B.top_footprint, A.centroid.head<2>())));
+      B.support_polygon.empty() ? -static_cast<double>(kDistanceCap)
+                                : cap(poly::signed_distance(B.support_polygon, A.centroid.head<2>())));
   const double ov = std::min(A.top, B.top) - std::max(A.bottom, B.bottom);
   set(PairFeature::kVerticalOverlap, std::clamp(ov / std::max(A.top - A.bottom, 1e-3), 0.0, 1.0));
-  set(PairFeature::kHorizontalGap, cap(polygon_distance(A.footprint, B.footprint)));
+  set(PairFeature::kHorizontalGap, cap(poly::distance(A.footprint, B.footprint)));
   set(PairFeature::kBIsPlane, B.is_plane() ? 1.0 : 0.0);
   return f;
 }

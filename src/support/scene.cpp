@@ -85,6 +85,9 @@ std::vector<std::uint16_t> Scene::labels() const {
 // ---------------------------------------------------------------------------------------------
 // Polygons
 
+namespace poly {
+
+
 Polygon2 convex_hull(std::vector<Eigen::Vector2d> pts) {
   std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
@@ -105,7 +108,7 @@ Polygon2 convex_hull(std::vector<Eigen::Vector2d> pts) {
   return hull;
 }
 
-double polygon_area(const Polygon2& p) noexcept {
+double area(const Polygon2& p) noexcept {
   if (p.size() < 3) return 0.0;
   double a = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -116,7 +119,7 @@ double polygon_area(const Polygon2& p) noexcept {
   return std::abs(a) / 2.0;
 }
 
-Polygon2 intersect_convex(const Polygon2& a, const Polygon2& b) {
+Polygon2 intersect(const Polygon2& a, const Polygon2& b) {
   if (a.size() < 3 || b.size() < 3) return {};
   Polygon2 out = a;
   for (std::size_t i = 0; i < b.size() && !out.empty(); ++i) {
@@ -154,7 +157,7 @@ double signed_distance(const Polygon2& poly, const Eigen::Vector2d& p) noexcept 
   return inside ? d : -d;
 }
 
-double polygon_distance(const Polygon2& a, const Polygon2& b) noexcept {
+double distance(const Polygon2& a, const Polygon2& b) noexcept {
   if (a.empty() || b.empty()) return kInf;
   for (const auto& p : a) {
     if (signed_distance(b, p) >= 0 && b.size() >= 3) return 0.0;
@@ -162,12 +165,14 @@ double polygon_distance(const Polygon2& a, const Polygon2& b) noexcept {
   for (const auto& p : b) {
     if (signed_distance(a, p) >= 0 && a.size() >= 3) return 0.0;
   }
-  if (a.size() >= 3 && b.size() >= 3 && !intersect_convex(a, b).empty()) return 0.0;
+  if (a.size() >= 3 && b.size() >= 3 && !intersect(a, b).empty()) return 0.0;
   double d = kInf;
   for (const auto& p : a) d = std::min(d, -signed_distance(b, p));
   for (const auto& p : b) d = std::min(d, -signed_distance(a, p));
   return std::max(d, 0.0);
 }
+
+}  // namespace poly
 
 // ---------------------------------------------------------------------------------------------
 // Building
@@ -413,10 +418,12 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
       if (g.z() >= r.top - band) top.push_back(xy);
       if (g.z() <= r.bottom + band) base.push_back(xy);
     }
-    r.footprint = convex_hull(std::move(all));
-    r.top_footprint = convex_hull(std::move(top));
-    r.base = convex_hull(std::move(base));
-    r.footprint_area = polygon_area(r.footprint);
+    r.footprint = poly::convex_hull(std::move(all));
+    r.top_footprint = poly::convex_hull(std::move(top));
+    r.base = poly::convex_hull(std::move(base));
+    r.footprint_area = poly::area(r.footprint);
+    r.support_polygon = poly::area(r.top_footprint) >= 0.5 * r.footprint_area ? r.top_footprint
+                                                                                : r.footprint;
   }
 
   // Boundaries and image adjacency.

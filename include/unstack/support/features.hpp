@@ -19,7 +19,7 @@ namespace unstack::support {
 enum class PairFeature : std::size_t {
   // Silberman et al. 2012
   kVerticalGap,              ///< A.bottom - B.top, m
-  kHorizontalSupportShare,   ///< area(A.footprint n B.top_footprint) / area(A.footprint), 0..1
+  kHorizontalSupportShare,   ///< area(A.footprint n B.support_polygon) / area(A.footprint), 0..1
   kBordering,                ///< 1 when A and B touch in the image, else 0
   kLogSizeRatio2d,           ///< ln(A.pixels / B.pixels)
   kCentroidDistHorizontal,   ///< |A.centroid - B.centroid| in (x, y), m
@@ -40,8 +40,8 @@ enum class PairFeature : std::size_t {
   kContainment,              ///< share of A's points inside B's 3D hull (26-DOP), 0..1
   kRelativeStability,        ///< +1 B stable and A not, -1 the reverse, 0 otherwise
   // ours
-  kComOverBTop,              ///< signed distance of A's centroid (x, y) to B.top_footprint, m
-  kContactHeight,            ///< mean relative height in A of A's points touching B, 0..1 (-1 none)
+  kComOverBTop,              ///< signed distance of A's centroid (x, y) to B.support_polygon, m
+  kContactHeight,            ///< lowest relative height in A of A's points touching B, 0..1 (-1 none)
   kVerticalOverlap,          ///< share of A's height range inside B's, 0..1
   kHorizontalGap,            ///< distance between the footprints, m (0 when they overlap)
   kBIsPlane,                 ///< 1 when B is a plane region, else 0

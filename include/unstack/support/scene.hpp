@@ -75,6 +75,9 @@ struct SceneRegion {
   Polygon2 footprint;      ///< convex hull of all valid points projected on the ground plane
   Polygon2 top_footprint;  ///< ... of the points within SceneConfig band of `top`
   Polygon2 base;           ///< ... of the points within SceneConfig band of `bottom`
+  /// What can hold something up: top_footprint, or the whole footprint when the visible top band
+  /// covers less than half of it (the top hidden under what rests on it).
+  Polygon2 support_polygon;
   double footprint_area = 0.0;  ///< m^2
 
   /// The region's 3D convex hull approximated by a 26-DOP: for each dop_axes()[k] the min and max
@@ -108,7 +111,7 @@ struct GroundPlane {
 /// How the scene is built.
 struct SceneConfig {
   std::size_t max_points = 160;     ///< subsample size per region (bounded cost per pair)
-  double height_percentile = 0.02;  ///< robust bottom / top, share of points ignored at each end
+  double height_percentile = 0.01;  ///< robust bottom / top, share of points ignored at each end
   /// Top footprint and base: points within max(band_abs, band_rel * height) of top / bottom.
   double band_abs = 0.015;
   double band_rel = 0.2;
@@ -191,18 +194,19 @@ struct Scene {
                                             std::span<const RegionSpec> specs = {},
                                             const SceneConfig& config = {});
 
-// Polygon helpers (G's horizontal plane), exposed for the features and the tests.
-
+/// Convex-polygon helpers in G's horizontal plane, used by the scene builder and the features.
+namespace poly {
 /// Convex hull (Andrew's monotone chain), counter-clockwise; collinear points dropped.
 [[nodiscard]] Polygon2 convex_hull(std::vector<Eigen::Vector2d> points);
 /// Area of a convex polygon (0 for fewer than 3 vertices), m^2.
-[[nodiscard]] double polygon_area(const Polygon2& polygon) noexcept;
+[[nodiscard]] double area(const Polygon2& polygon) noexcept;
 /// Intersection of two convex polygons (Sutherland-Hodgman); empty when disjoint or degenerate.
-[[nodiscard]] Polygon2 intersect_convex(const Polygon2& a, const Polygon2& b);
+[[nodiscard]] Polygon2 intersect(const Polygon2& a, const Polygon2& b);
 /// Signed distance from p to the boundary of a convex polygon: > 0 inside, < 0 outside (metres).
 /// For a degenerate polygon, minus the distance to it; for an empty one, -infinity.
 [[nodiscard]] double signed_distance(const Polygon2& polygon, const Eigen::Vector2d& p) noexcept;
 /// Distance between two convex polygons (0 when they overlap); infinity if one is empty.
-[[nodiscard]] double polygon_distance(const Polygon2& a, const Polygon2& b) noexcept;
+[[nodiscard]] double distance(const Polygon2& a, const Polygon2& b) noexcept;
+}  // namespace poly
 
 }  // namespace unstack::support

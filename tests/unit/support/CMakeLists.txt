@@ -3,3 +3,10 @@ unstack_add_gtest(test_support
   LIBS unstack_support nlohmann_json::nlohmann_json)
 # The CLI tests run the executable.
 add_dependencies(test_support unstack)
+# H3: scene geometry, pair features, geometric model, fusion.
+unstack_add_gtest(test_support_features
+  SOURCES test_scene.cpp test_features.cpp
+  LIBS unstack_support)
+unstack_add_gtest(test_support_scene_synth  # H3: scenes from synthetic frames
+  SOURCES test_scene_synth.cpp
+  LIBS unstack_support_synth)
