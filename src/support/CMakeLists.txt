@@ -1,4 +1,5 @@
-add_library(unstack_support relations.cpp relations_json.cpp inference.cpp order.cpp)
+add_library(unstack_support relations.cpp relations_json.cpp inference.cpp order.cpp
+            stability.cpp)
 target_link_libraries(unstack_support PUBLIC unstack_core
                       PRIVATE unstack_warnings nlohmann_json::nlohmann_json)
 target_sources(unstack_support PRIVATE scene.cpp features.cpp)  # H3: scene geometry, pair features
@@ -7,4 +8,3 @@ target_sources(unstack_support PRIVATE scene.cpp features.cpp)  # H3: scene geom
 add_library(unstack_support_synth synth_scene.cpp)
 target_link_libraries(unstack_support_synth PUBLIC unstack_support unstack_synth unstack_depth
                       PRIVATE unstack_warnings)
-target_sources(unstack_support PRIVATE geometric.cpp)  # H3: geometric support model
