@@ -6,8 +6,8 @@ unstack_add_gtest(test_support
 add_dependencies(test_support unstack)
 # H3: scene geometry, pair features, geometric model, fusion.
 unstack_add_gtest(test_support_features
-  SOURCES test_scene.cpp test_features.cpp
+  SOURCES test_scene.cpp test_features.cpp test_geometric.cpp
   LIBS unstack_support)
 unstack_add_gtest(test_support_scene_synth  # H3: scenes from synthetic frames
-  SOURCES test_scene_synth.cpp
+  SOURCES test_scene_synth.cpp test_geometric_synth.cpp
   LIBS unstack_support_synth)
