@@ -6,7 +6,7 @@ unstack_add_gtest(test_support
 add_dependencies(test_support unstack)
 # H3: scene geometry, pair features, geometric model, fusion.
 unstack_add_gtest(test_support_features
-  SOURCES test_scene.cpp test_features.cpp test_geometric.cpp
+  SOURCES test_scene.cpp test_features.cpp test_geometric.cpp test_fusion.cpp
   LIBS unstack_support)
 unstack_add_gtest(test_support_scene_synth  # H3: scenes from synthetic frames
   SOURCES test_scene_synth.cpp test_geometric_synth.cpp

@@ -1,0 +1,142 @@
+// Fusion of a (stub) learned classifier with the geometric model on hand-built scenes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "test_scene_fixtures.hpp"
+#include "unstack/support/fusion.hpp"
+
+namespace unstack::support {
+namespace {
+
+using testing::ToyWorld;
+
+/// Answers a fixed distribution per pair (default: certain none); counts its calls.
+class StubLearned final : public ProbabilisticPairClassifier {
+ public:
+  std::map<std::pair<RegionId, RegionId>, SupportDistribution> answers;
+  std::size_t calls = 0;
+  SupportDistribution distribution(RegionId a, RegionId b) override {
+    ++calls;
+    const auto it = answers.find({a, b});
+    return it == answers.end() ? SupportDistribution{0, 0, 0, 1} : it->second;
+  }
+};
+
+Scene box_on_box() {
+  ToyWorld w;
+  w.box(2, {-0.1, -0.1, 0}, {0.1, 0.1, 0.1}).box(3, {-0.05, -0.05, 0.1}, {0.05, 0.05, 0.16});
+  return w.scene();
+}
+
+// The learned model hesitates between side and below; the geometry is sure it is below.
+TEST(SupportFusion, GeometryResolvesAnUncertainLearnedAnswer) {
+  const Scene s = box_on_box();
+  StubLearned learned;
+  learned.answers[{2, 1}] = {0.35, 0.45, 0.0, 0.2};
+  GeometricSupportModel geo(s);
+  FusedSupportClassifier fused(learned, geo);
+  EXPECT_EQ(learned.classify(2, 1).type, SupportType::kSide);
+  const PairResult r = fused.classify(2, 1);
+  EXPECT_EQ(r.type, SupportType::kBelow);
+  EXPECT_GT(r.probability, 0.5);
+  const auto p = fused.distribution(2, 1);
+  EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-12);
+}
+
+// The product rule, computed by hand from the two distributions.
+TEST(SupportFusion, ProductRuleIsTheNormalisedWeightedProduct) {
+  const Scene s = box_on_box();
+  StubLearned learned;
+  const SupportDistribution pl{0.5, 0.2, 0.1, 0.2};
+  learned.answers[{2, 1}] = pl;
+  GeometricSupportModel geo(s);
+  FusionConfig cfg;
+  cfg.learned_weight = 0.5;
+  cfg.geometric_weight = 2.0;
+  cfg.veto = false;
+  FusedSupportClassifier fused(learned, geo, cfg);
+  const SupportDistribution pg = geo.distribution(2, 1);
+  SupportDistribution expect{};
+  double sum = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    expect[k] = std::pow(pl[k], 0.5) * std::pow(std::max(pg[k], cfg.geometric_floor), 2.0);
+    sum += expect[k];
+  }
+  const auto p = fused.distribution(2, 1);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(p[k], expect[k] / sum, 1e-12) << k;
+}
+
+TEST(SupportFusion, AverageRuleIsTheNormalisedWeightedSum) {
+  const Scene s = box_on_box();
+  StubLearned learned;
+  const SupportDistribution pl{0.1, 0.6, 0.1, 0.2};
+  learned.answers[{1, 2}] = pl;
+  GeometricSupportModel geo(s);
+  FusionConfig cfg;
+  cfg.rule = FusionConfig::Rule::kAverage;
+  cfg.learned_weight = 3.0;
+  cfg.geometric_weight = 1.0;
+  cfg.veto = false;
+  FusedSupportClassifier fused(learned, geo, cfg);
+  const SupportDistribution pg = geo.distribution(1, 2);
+  const auto p = fused.distribution(1, 2);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(p[k], (3 * pl[k] + pg[k]) / 4.0, 1e-12) << k;
+}
+
+// A confident learned "below" between two boxes 20 cm apart is physically impossible: vetoed.
+TEST(SupportFusion, GeometricVetoRulesOutSupportWithoutContact) {
+  ToyWorld w;
+  w.box(2, {-0.2, -0.05, 0}, {-0.1, 0.05, 0.1}).box(3, {0.1, -0.05, 0}, {0.2, 0.05, 0.1});
+  const Scene s = w.scene();
+  StubLearned learned;
+  learned.answers[{2, 1}] = {0.97, 0.01, 0.01, 0.01};
+  GeometricSupportModel geo(s);
+  FusedSupportClassifier fused(learned, geo);
+  const auto f = pair_features(s, 2, 1);
+  const auto v = fused.vetoed(2, 1, f);
+  EXPECT_TRUE(v[0] && v[1] && v[2]);
+  EXPECT_FALSE(v[3]);
+  EXPECT_EQ(fused.classify(2, 1), (PairResult{SupportType::kNone, 1.0}));
+  // Without the veto (and with the learned model trusted more) the learned answer survives.
+  FusionConfig off;
+  off.veto = false;
+  off.geometric_weight = 0.2;
+  FusedSupportClassifier trusting(learned, geo, off);
+  EXPECT_EQ(trusting.classify(2, 1).type, SupportType::kBelow);
+}
+
+// Contain is vetoed on a plane supporter and where nothing of A is inside B; the ball in the
+// tray keeps it.
+TEST(SupportFusion, ContainmentVeto) {
+  ToyWorld w;
+  w.tray(2, {-0.1, -0.1, 0}, {0.1, 0.1, 0.08}, 0.01).sphere(3, {0, 0, 0.05}, 0.04);
+  const Scene s = w.scene();
+  StubLearned learned;
+  learned.answers[{2, 1}] = {0.2, 0.1, 0.6, 0.1};
+  learned.answers[{1, 0}] = {0.3, 0.0, 0.6, 0.1};  // the tray "in" the table
+  GeometricSupportModel geo(s);
+  FusedSupportClassifier fused(learned, geo);
+  EXPECT_EQ(fused.classify(2, 1).type, SupportType::kContain);
+  EXPECT_TRUE(fused.vetoed(1, 0, pair_features(s, 1, 0))[2]);
+  EXPECT_EQ(fused.classify(1, 0).type, SupportType::kBelow);
+  EXPECT_EQ(learned.calls, 2U);  // one learned call per fused call (vetoed() asks nothing)
+}
+
+TEST(SupportFusion, RejectsBadWeights) {
+  const Scene s = box_on_box();
+  StubLearned learned;
+  GeometricSupportModel geo(s);
+  FusionConfig zero;
+  zero.learned_weight = 0;
+  zero.geometric_weight = 0;
+  EXPECT_THROW(FusedSupportClassifier(learned, geo, zero), std::invalid_argument);
+  FusionConfig bad;
+  bad.veto_factor = 2;
+  EXPECT_THROW(FusedSupportClassifier(learned, geo, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace unstack::support
