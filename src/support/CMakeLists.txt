@@ -8,8 +8,5 @@ target_sources(unstack_support PRIVATE scene.cpp features.cpp)  # H3: scene geom
 add_library(unstack_support_synth synth_scene.cpp)
 target_link_libraries(unstack_support_synth PUBLIC unstack_support unstack_synth unstack_depth
                       PRIVATE unstack_warnings)
-add_library(unstack_support_synth synth_scene.cpp)
-target_link_libraries(unstack_support_synth PUBLIC unstack_support unstack_synth unstack_depth
-                      PRIVATE unstack_warnings)
 target_sources(unstack_support PRIVATE geometric.cpp)  # H3: geometric support model
 target_sources(unstack_support PRIVATE fusion.cpp)  # H3: fusion of learned and geometric
