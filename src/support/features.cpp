@@ -10,6 +10,7 @@ namespace unstack::support {
 namespace {
 
 constexpr double kStabilityTolerance = 0.01;  // metres
+constexpr double kFarPair = 0.10;             // metres, see the min distance below
 
 float cap(double v, double c = kDistanceCap) {
   if (!std::isfinite(v)) return static_cast<float>(v > 0 ? c : -c);
@@ -24,6 +25,24 @@ double box_distance(const Eigen::Vector3f& p, const Eigen::Vector3d& lo, const E
     d2 += e * e;
   }
   return std::sqrt(d2);
+}
+
+/// Distance between the axis-aligned boxes of two regions (0 when they overlap).
+double box_box_distance(const SceneRegion& a, const SceneRegion& b) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double e = std::max({a.box_min[k] - b.box_max[k], b.box_min[k] - a.box_max[k], 0.0});
+    d2 += e * e;
+  }
+  return std::sqrt(d2);
+}
+
+/// Whether the horizontal extents of two regions' boxes overlap (grown by `eps`).
+bool boxes_overlap_xy(const SceneRegion& a, const SceneRegion& b, double eps) {
+  for (int k = 0; k < 2; ++k) {
+    if (a.box_min[k] > b.box_max[k] + eps || b.box_min[k] > a.box_max[k] + eps) return false;
+  }
+  return true;
 }
 
 bool inside_dop(const SceneRegion& b, const Eigen::Vector3f& p, float eps) {
@@ -96,7 +115,10 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   // Silberman et al.
   set(PairFeature::kVerticalGap, cap(A.bottom - B.top, kHeightCap));
   const double a_area = A.footprint_area;
-  if (a_area > 0) {
+  const bool overlap_xy = boxes_overlap_xy(A, B, 1e-6);
+  if (!overlap_xy) {
+    // Footprints lie inside the boxes: no overlap possible.
+  } else if (a_area > 0) {
     set(PairFeature::kHorizontalSupportShare,
         std::clamp(poly::area(poly::intersect(A.footprint, B.support_polygon)) / a_area, 0.0, 1.0));
     set(PairFeature::kFootprintShare,
@@ -135,27 +157,54 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   const double rr = A.radius + B.radius;
   set(PairFeature::kProximity, rr > 0 ? std::min(dc.norm() / rr, 100.0) : 100.0);
 
-  // Min distance between the samples (pruned by the distance to B's box), and where A touches B.
+  // Min distance between the samples, and where A touches B. Pairs whose 3D boxes are more than
+  // kFarPair apart get the box distance (a lower bound). Otherwise only B's points within A's box
+  // grown by (box distance + kFarPair) can be nearest, so the search over them is exact whenever
+  // it finds a distance within that margin; else it falls back to all of B's points.
+  const double box_gap = box_box_distance(A, B);
   double best = std::numeric_limits<double>::infinity();
   double contact_h = 1.0;
   std::size_t contact_n = 0;
   const double a_height = std::max(A.top - A.bottom, 0.01);
-  for (const auto& p : A.points) {
-    const double lb = box_distance(p, B.box_min, B.box_max);
-    if (lb > std::max(best, tol)) continue;
-    double m2 = std::numeric_limits<double>::infinity();
-    for (const auto& q : B.points) m2 = std::min(m2, static_cast<double>((p - q).squaredNorm()));
-    const double m = std::sqrt(m2);
-    best = std::min(best, m);
-    if (m <= tol) {
-      contact_h = std::min(contact_h, std::clamp((p.z() - A.bottom) / a_height, 0.0, 1.0));
-      ++contact_n;
+  if (box_gap > kFarPair || A.points.empty() || B.points.empty()) {
+    best = box_gap;
+  } else {
+    const double margin = box_gap + kFarPair;
+    const Eigen::Vector3f lo = (A.box_min.array() - margin).matrix().cast<float>();
+    const Eigen::Vector3f hi = (A.box_max.array() + margin).matrix().cast<float>();
+    thread_local std::vector<Eigen::Vector3f> near;
+    near.clear();
+    for (const auto& q : B.points) {
+      if ((q.array() >= lo.array()).all() && (q.array() <= hi.array()).all()) near.push_back(q);
     }
-  }
-  if (!std::isfinite(best)) {
-    // Every A point is farther from B's box than the tolerance: the box distance bounds it.
-    best = std::numeric_limits<double>::infinity();
-    for (const auto& p : A.points) best = std::min(best, box_distance(p, B.box_min, B.box_max));
+    auto search = [&](const std::vector<Eigen::Vector3f>& cand, Eigen::Vector3d cmin,
+                      Eigen::Vector3d cmax) {
+      best = std::numeric_limits<double>::infinity();
+      contact_h = 1.0;
+      contact_n = 0;
+      for (const auto& p : A.points) {
+        const double lb = box_distance(p, cmin, cmax);
+        if (lb > std::max(best, tol)) continue;
+        float m2 = std::numeric_limits<float>::infinity();
+        for (const auto& q : cand) m2 = std::min(m2, (p - q).squaredNorm());
+        const double m = std::sqrt(static_cast<double>(m2));
+        best = std::min(best, m);
+        if (m <= tol) {
+          contact_h = std::min(contact_h, std::clamp((p.z() - A.bottom) / a_height, 0.0, 1.0));
+          ++contact_n;
+        }
+      }
+    };
+    if (!near.empty()) {
+      Eigen::Vector3d cmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+      Eigen::Vector3d cmax = -cmin;
+      for (const auto& q : near) {
+        cmin = cmin.cwiseMin(q.cast<double>());
+        cmax = cmax.cwiseMax(q.cast<double>());
+      }
+      search(near, cmin, cmax);
+    }
+    if (!(best <= margin)) search(B.points, B.box_min, B.box_max);
   }
   set(PairFeature::kMinDistance, cap(best));
   set(PairFeature::kContactHeight, contact_n > 0 ? contact_h : -1.0);
@@ -177,7 +226,7 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   // Containment: A's points inside B's hull (the 26-DOP cut by B's footprint prism).
   std::size_t inside = 0;
   const float eps = static_cast<float>(0.5 * tol);
-  if (!A.points.empty() && !B.points.empty()) {
+  if (!A.points.empty() && !B.points.empty() && box_gap <= eps) {
     for (const auto& p : A.points) {
       if (!inside_dop(B, p, eps)) continue;
       if (B.footprint.size() >= 3 &&

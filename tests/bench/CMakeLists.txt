@@ -19,3 +19,6 @@ endif()
 if(TARGET unstack_pipeline)
   unstack_add_benchmark(bench_pipeline SOURCES bench_pipeline.cpp LIBS unstack_pipeline unstack_driver_fakenect)
 endif()
+if(TARGET unstack_support)  # H3: pair features and the geometric model
+  unstack_add_benchmark(bench_features SOURCES bench_features.cpp LIBS unstack_support)
+endif()

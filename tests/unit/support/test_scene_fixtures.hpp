@@ -42,7 +42,7 @@ class ToyWorld {
     return *this;
   }
 
-  /// Camera at `eye` looking at `at` (no roll), 240 x 180 pixels, f = 220 px.
+  /// Camera at `eye` looking at `at` (no roll), 240 x 180 pixels, f = 220 px (times `scale`).
   struct View {
     LabelImage labels;
     Cloud cloud;
@@ -50,9 +50,9 @@ class ToyWorld {
     Eigen::Vector3d gravity_C;
   };
   [[nodiscard]] View render(Eigen::Vector3d eye = {0, -0.9, 1.0},
-                            Eigen::Vector3d at = {0, 0, 0.05}) const {
-    const int W = 240, H = 180;
-    const double f = 220, cx = 119.5, cy = 89.5;
+                            Eigen::Vector3d at = {0, 0, 0.05}, double scale = 1) const {
+    const int W = static_cast<int>(240 * scale + 0.5), H = static_cast<int>(180 * scale + 0.5);
+    const double f = 220.0 * scale, cx = (W - 1) / 2.0, cy = (H - 1) / 2.0;
     const Eigen::Vector3d zc = (at - eye).normalized();
     const Eigen::Vector3d xc = zc.cross(Eigen::Vector3d::UnitZ()).normalized();
     const Eigen::Vector3d yc = zc.cross(xc);
