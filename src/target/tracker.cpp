@@ -69,6 +69,7 @@ struct TargetTracker::Impl {
   bool tracking = false;   // found or tracked in the previous frame
   bool ever = false;
   int lost_frames = 0;
+  int unseen_frames = 0;   // frames before the first sighting
   Mask ref;                // the target as last fully seen (moved with the flow)
   cv::Rect bbox;           // last known bbox
   std::optional<Frame> prev;
@@ -363,6 +364,14 @@ struct TargetTracker::Impl {
     const int w = seg.labels.width(), h = seg.labels.height();
     std::uint16_t id = 0;
     if (spec.kind == SpecKind::kTemplate) {
+      // Not found yet: SIFT on the first frame, then every lost_retry_frames frames.
+      if (unseen_frames++ % std::max(1, cfg.lost_retry_frames) != 0) {
+        s.note = "not found yet (next detection in " +
+                 std::to_string(std::max(1, cfg.lost_retry_frames) -
+                                (unseen_frames - 1) % std::max(1, cfg.lost_retry_frames)) +
+                 " frames)";
+        return s;
+      }
       if (!run_sift(s, f, seg)) s.status = TrackStatus::kLost;
       return s;
     }
