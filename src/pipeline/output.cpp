@@ -31,6 +31,8 @@ nlohmann::json stats_json(const RunResult& r) {
   for (std::size_t i = 0; i < r.stage_names.size() && i < r.stages.size(); ++i) {
     stages[r.stage_names[i]] = summary_json(r.stages[i]);
   }
+  nlohmann::json counters = nlohmann::json::object();
+  for (const auto& [k, v] : r.counters) counters[k] = v;
   return {{"frames", r.frames},
           {"dropped", r.dropped},
           {"replans", r.replans},
@@ -42,7 +44,8 @@ nlohmann::json stats_json(const RunResult& r) {
           {"max_in_flight", r.max_in_flight},
           {"peak_in_flight", r.peak_in_flight},
           {"latency_ms", summary_json(r.latency)},
-          {"stages", stages}};
+          {"stages", stages},
+          {"counters", counters}};
 }
 
 void write_profile_table(std::ostream& out, const RunResult& r) {
@@ -68,6 +71,11 @@ void write_profile_table(std::ostream& out, const RunResult& r) {
       r.elapsed_s, r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0,
       runner_name(r.runner), r.threads, r.max_in_flight, r.peak_in_flight);
   out << line;
+  if (!r.counters.empty()) {
+    std::string c = "counters:";
+    for (const auto& [k, v] : r.counters) c += " " + k + " " + std::to_string(v);
+    out << c << "\n";
+  }
 }
 
 void write_chrome_trace(const std::string& path, const RunResult& r) {

@@ -85,6 +85,7 @@ RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Si
       profiler.record_output(ctx.latency_ms());
       ++r.frames;
       if (ctx.replanned()) ++r.replans;
+      for (const auto& [k, v] : ctx.counters()) r.counters[k] += v;
     }
   } catch (...) {
     r.error = std::current_exception();  // from the source
@@ -190,6 +191,7 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
               profiler.record_output(m->ctx.latency_ms());
               ++r.frames;
               if (m->ctx.replanned()) ++r.replans;
+              for (const auto& [k, v] : m->ctx.counters()) r.counters[k] += v;
             } catch (...) {
               ++r.failed;
               std::lock_guard lock(error_mu);

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -58,6 +59,8 @@ struct RunResult {
   std::uint64_t dropped = 0;  ///< frames read from the source but never admitted
   std::uint64_t replans = 0;  ///< frames a stage marked as a re-plan
   std::uint64_t failed = 0;   ///< admitted frames a stage threw on (not output)
+  /// Sums of the stages' named counters over the output frames (FrameContext::count).
+  std::map<std::string, std::uint64_t> counters;
   double elapsed_s = 0;
   int threads = 1;
   std::size_t max_in_flight = 1;

@@ -87,6 +87,21 @@ class FrameContext {
   void mark_replan() noexcept { replanned_ = true; }
   [[nodiscard]] bool replanned() const noexcept { return replanned_; }
 
+  /// Adds to a named run counter (e.g. "cache_hits"); the runner sums them over the run
+  /// (RunResult::counters, the --stats JSON).
+  void count(std::string_view name, std::uint64_t n = 1) {
+    for (auto& [k, v] : counters_) {
+      if (k == name) {
+        v += n;
+        return;
+      }
+    }
+    counters_.emplace_back(std::string(name), n);
+  }
+  [[nodiscard]] const std::vector<std::pair<std::string, std::uint64_t>>& counters() const noexcept {
+    return counters_;
+  }
+
   /// Set by the runner just before the sink: milliseconds from capture to output.
   void set_latency_ms(double ms) noexcept { latency_ms_ = ms; }
   [[nodiscard]] double latency_ms() const noexcept { return latency_ms_; }
@@ -104,6 +119,7 @@ class FrameContext {
   std::vector<std::pair<std::type_index, std::any>> slots_;
   nlohmann::json event_ = nlohmann::json::object();
   bool replanned_ = false;
+  std::vector<std::pair<std::string, std::uint64_t>> counters_;
   double latency_ms_ = 0.0;
 };
 

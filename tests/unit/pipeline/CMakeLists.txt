@@ -1,1 +1,3 @@
 unstack_add_gtest(test_pipeline SOURCES test_pipeline.cpp LIBS unstack_pipeline TIMEOUT 240)
+unstack_add_gtest(test_perception_stages SOURCES test_perception_stages.cpp
+                  LIBS unstack_pipeline unstack_synth TIMEOUT 600)
