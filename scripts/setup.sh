@@ -14,6 +14,7 @@ packages=(
   libfreenect-dev libfreenect-bin
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  xvfb x11-apps xdotool graphviz libx11-dev  # viewer tests under Xvfb, DOT pictures (src/viz)
 )
 # shellcheck disable=SC2206  # a space-separated list, split on purpose
 packages+=(${UNSTACK_EXTRA_PACKAGES:-})
