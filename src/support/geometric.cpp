@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace unstack::support {
@@ -64,41 +66,90 @@ PairResult most_probable(const SupportDistribution& p) noexcept {
 }
 
 GeometricSupportModel::GeometricSupportModel(const Scene& scene, GeometricConfig config)
-    : scene_(scene), config_(config), com_cache_(scene.size(), -1.0) {}
+    : scene_(scene), config_(config), info_(scene.size()) {}
 
-bool GeometricSupportModel::rests_on(RegionId a, RegionId b) const {
+const GeometricSupportModel::RegionInfo& GeometricSupportModel::info(RegionId a) {
+  RegionInfo& r = info_.at(a);
+  if (r.done) return r;
+  r.done = true;
   const SceneRegion& A = scene_.region(a);
-  const SceneRegion& B = scene_.region(b);
-  if (a == b || is_vertical_plane(A)) return false;
-  const double tol = contact_tolerance(scene_, a, b);
-  if (std::abs(A.bottom - B.top) > tol + config_.gap_softness) return false;
-  return overlap_share(A, B) > 0.0;
-}
-
-double GeometricSupportModel::centre_of_mass_score(RegionId a) {
-  if (com_cache_[a] >= 0) return com_cache_[a];
-  const SceneRegion& A = scene_.region(a);
-  std::vector<Eigen::Vector2d> contact;
-  bool any = false;
-  double tol = 0.01;
+  // Tilt: median elevation of A's sideways normals (a leaning slab's faces are tilted).
+  std::vector<double> elev;
+  for (const auto& n : A.normals) {
+    if (!std::isfinite(n.z())) continue;
+    const double e = std::asin(std::min(1.0, static_cast<double>(std::abs(n.z()))));
+    if (e < 0.5) elev.push_back(e);
+  }
+  if (!elev.empty()) {
+    std::nth_element(elev.begin(), elev.begin() + static_cast<std::ptrdiff_t>(elev.size() / 2),
+                     elev.end());
+    r.tilt = elev[elev.size() / 2] * 180.0 / M_PI;
+  }
+  if (is_vertical_plane(A)) return r;
+  // Visible contacts from below: the gap within tolerance, footprints overlapping, the samples
+  // touching. Only the highest such surfaces hold A (an object on a plate also has the table
+  // within tolerance under it).
+  std::vector<RegionId> cand;
+  double top = -std::numeric_limits<double>::infinity();
   for (RegionId c = 0; c < scene_.size(); ++c) {
-    if (!rests_on(a, c)) continue;
-    any = true;
-    tol = std::max(tol, contact_tolerance(scene_, a, c));
+    if (c == a) continue;
     const SceneRegion& C = scene_.region(c);
-    Polygon2 part = A.footprint.size() >= 3 ? poly::intersect(A.footprint, C.support_polygon)
-                                            : Polygon2{};
-    if (part.empty()) part = C.support_polygon;  // degenerate: what C offers
-    contact.insert(contact.end(), part.begin(), part.end());
+    const double tol = contact_tolerance(scene_, a, c) + config_.gap_softness;
+    if (std::abs(A.bottom - C.top) > tol || overlap_share(A, C) <= 0.0) continue;
+    if (feature(pair_features(scene_, a, c), PairFeature::kMinDistance) > tol) continue;
+    cand.push_back(c);
+    top = std::max(top, C.top);
   }
-  double score = 1.0;
-  if (any) {
+  for (const RegionId c : cand) {
+    if (scene_.region(c).top >= top - config_.higher_surface) r.supporters.push_back(c);
+  }
+  // Nothing visible holds A: gravity says something under it does, its contact hidden (table
+  // legs behind the top, an object's bottom behind what stands in front). The highest region
+  // whose top lies under A's bottom and overlaps its footprint.
+  if (r.supporters.empty()) {
+    double best = -std::numeric_limits<double>::infinity();
+    std::optional<RegionId> under;
+    for (RegionId c = 0; c < scene_.size(); ++c) {
+      if (c == a) continue;
+      const SceneRegion& C = scene_.region(c);
+      if (C.top > A.bottom + contact_tolerance(scene_, a, c) || overlap_share(A, C) <= 0.0) {
+        continue;
+      }
+      if (C.top > best) {
+        best = C.top;
+        under = c;
+      }
+    }
+    if (under) {
+      r.supporters.push_back(*under);
+      r.hidden = true;
+    }
+  }
+  // Centre of mass over the hull of what A stands on.
+  if (!r.hidden && !r.supporters.empty()) {
+    std::vector<Eigen::Vector2d> contact;
+    double tol = 0.01;
+    for (const RegionId c : r.supporters) {
+      const SceneRegion& C = scene_.region(c);
+      tol = std::max(tol, contact_tolerance(scene_, a, c));
+      Polygon2 part = A.footprint.size() >= 3 ? poly::intersect(A.footprint, C.support_polygon)
+                                              : Polygon2{};
+      if (part.empty()) part = C.support_polygon;  // degenerate: what C offers
+      contact.insert(contact.end(), part.begin(), part.end());
+    }
     const Polygon2 hull = poly::convex_hull(std::move(contact));
-    score = poly::signed_distance(hull, A.centroid.head<2>()) >= -tol ? 1.0 : 0.4;
+    r.com = poly::signed_distance(hull, A.centroid.head<2>()) >= -tol ? 1.0 : 0.4;
   }
-  com_cache_[a] = score;
-  return score;
+  return r;
 }
+
+bool GeometricSupportModel::rests_on(RegionId a, RegionId b) {
+  if (a == b) return false;
+  const auto& s = info(a).supporters;
+  return std::find(s.begin(), s.end(), b) != s.end();
+}
+
+double GeometricSupportModel::tilt_deg(RegionId a) { return info(a).tilt; }
 
 SupportDistribution GeometricSupportModel::distribution(RegionId a, RegionId b) {
   return distribution(a, b, pair_features(scene_, a, b));
@@ -117,31 +168,36 @@ SupportDistribution GeometricSupportModel::distribution(RegionId a, RegionId b,
   const double tol = contact_tolerance(scene_, a, b);
   const double soft = config_.gap_softness;
 
-  // Below: contact in height, footprints overlapping, centre of mass over what A stands on.
+  // Below: A stands on B (visible contact, or B the surface under A when no contact is visible),
+  // their footprints overlap, A's centre of mass is over what it stands on.
   const double gap = feature(f, PairFeature::kVerticalGap);
   const double s_gap = soft_within(std::abs(gap) - tol, soft);
   double below = 0.0;
-  if (s_gap > 1e-3) {
-    below = s_gap * ramp(overlap_share(A, B), 0.0, config_.overlap_full) *
-            centre_of_mass_score(a);
+  const RegionInfo& ia = info(a);
+  if (rests_on(a, b)) {
+    below = (ia.hidden ? config_.hidden_contact : s_gap) *
+            ramp(overlap_share(A, B), 0.0, config_.overlap_full) * ia.com;
   }
 
-  // Side: lateral contact with A's upper part only, A's top leaning towards B, not resting on B.
+  // Side: lateral contact with A's upper part only, A tilted and its top leaning towards B,
+  // neither resting on the other. On a wall the contact may be a few cm off (lost returns).
   double side = 0.0;
-  if (!is_vertical_plane(B) || B.is_plane()) {
-    const double s_touch = soft_within(feature(f, PairFeature::kMinDistance) - tol, soft);
-    const double s_high = ramp(feature(f, PairFeature::kContactHeight), config_.lean_low,
-                               config_.lean_high);
-    // What rests on A does not hold A from the side.
-    if (s_touch > 1e-3 && s_high > 0 && !(B.is_plane() && !is_vertical_plane(B)) &&
-        !rests_on(b, a)) {
+  const bool b_wall = is_vertical_plane(B);
+  if (!B.is_plane() || b_wall) {
+    const double reach = b_wall ? config_.wall_reach : 0.0;
+    const double s_touch = soft_within(feature(f, PairFeature::kMinDistance) - tol - reach, soft);
+    const double s_high =
+        b_wall ? 1.0
+               : ramp(feature(f, PairFeature::kContactHeight), config_.lean_low, config_.lean_high);
+    const double s_tilt = ramp(info(a).tilt, config_.tilt_low, config_.tilt_high);
+    if (s_touch > 1e-3 && s_high > 0 && s_tilt > 0 && !rests_on(b, a) && !rests_on(a, b)) {
       const Eigen::Vector2d d = (B.centroid - A.centroid).head<2>();
-      double s_dir = 0.0;
-      if (d.norm() > 0.01) {
+      double s_dir = b_wall ? 1.0 : 0.0;
+      if (!b_wall && d.norm() > 0.01) {
         const double towards = lean_vector(A, scene_.config).dot(d.normalized());
         s_dir = ramp(towards, 0.0, config_.lean_offset);
       }
-      side = s_touch * s_high * s_dir * (1.0 - s_gap);
+      side = s_touch * s_high * s_dir * s_tilt;
     }
   }
 
@@ -151,6 +207,7 @@ SupportDistribution GeometricSupportModel::distribution(RegionId a, RegionId b,
     contain = ramp(feature(f, PairFeature::kContainment), config_.containment_low,
                    config_.containment_high) *
               (B.footprint_area > A.footprint_area ? 1.0 : 0.2);
+    below *= 1.0 - contain;  // resting on a container's inner floor is containment
   }
 
   const double none = (1.0 - below) * (1.0 - side) * (1.0 - contain);

@@ -2,12 +2,17 @@
 //
 // For the ordered pair (A, B), "how does B support A", from the scene's geometry in the
 // gravity-aligned frame:
-//  - below:   A's bottom within a noise-aware gap of B's top, their footprints overlapping, and
-//             A's centre of mass over the union of what A stands on (B and every other region A
-//             rests on: a bridge on two boxes has its centre over the gap, yet rests on both);
+//  - below:   B is what A stands on: A's bottom within a noise-aware gap of B's top, touching
+//             it, their footprints overlapping, no higher surface touched (an object on a plate
+//             is within tolerance of the table too); or, when nothing visible touches A's bottom
+//             (table legs behind the top, a bottom hidden behind another object), the highest
+//             surface under A (gravity: something holds it). And A's centre of mass over the
+//             union of what A stands on (a bridge on two boxes has its centre over the gap, yet
+//             rests on both);
 //  - side:    A touches B laterally, only with its upper part (its lowest contact point is high up
 //             on A), A's top leans towards B (its top band is offset from its base towards B),
-//             and neither rests on the other from below;
+//             A's faces are tilted (median elevation of its sideways normals), and neither rests
+//             on the other from below;
 //  - contain: most of A's points lie inside B's 3D hull, B is not a plane and is wider than A;
 //  - none:    otherwise.
 // Each rule gives a soft score in [0, 1]; the distribution is the normalised scores with
@@ -36,32 +41,53 @@ struct GeometricConfig {
   double lean_high = 0.6;
   /// Minimum horizontal offset of A's top band from its base towards B for a lean, metres.
   double lean_offset = 0.01;
+  /// Tilt of A's sideways faces (median elevation of their normals, degrees) for a lean: ramp.
+  double tilt_low = 10.0;
+  double tilt_high = 13.0;
+  /// Contact distance allowed beyond the tolerance for a lean on a wall (its points near the
+  /// leaner are often lost to the sensor), metres.
+  double wall_reach = 0.03;
+  /// Of several surfaces A's bottom touches, only those within this of the highest hold it (m).
+  double higher_surface = 0.01;
+  /// Below score when A's contact is hidden (nothing visible touches its bottom, B is the
+  /// surface under it).
+  double hidden_contact = 0.75;
 };
 
 class GeometricSupportModel final : public ProbabilisticPairClassifier {
  public:
   /// Keeps a reference to `scene`, which must outlive the model.
   explicit GeometricSupportModel(const Scene& scene, GeometricConfig config = {});
+  GeometricSupportModel(Scene&&, GeometricConfig = {}) = delete;  // would dangle
 
   [[nodiscard]] SupportDistribution distribution(RegionId a, RegionId b) override;
   /// The same from features already computed for (a, b).
   [[nodiscard]] SupportDistribution distribution(RegionId a, RegionId b, const PairFeatures& f);
 
-  /// Whether `a` rests on `b` by the contact test alone (gap and overlap), used for the
-  /// centre-of-mass test over all of a's supporters.
-  [[nodiscard]] bool rests_on(RegionId a, RegionId b) const;
+  /// Whether `b` is one of the surfaces `a` stands on: its bottom touches b's top (gap and
+  /// samples within tolerance, footprints overlapping) and no touched surface is higher; or,
+  /// when nothing visible touches a's bottom, b is the highest surface under it.
+  [[nodiscard]] bool rests_on(RegionId a, RegionId b);
+  /// Median elevation of a's sideways normals, degrees (0 for upright faces).
+  [[nodiscard]] double tilt_deg(RegionId a);
 
   [[nodiscard]] const Scene& scene() const noexcept { return scene_; }
   [[nodiscard]] const GeometricConfig& config() const noexcept { return config_; }
 
  private:
-  /// 1 when a's centre of mass lies over the hull of its contact areas with everything it rests
-  /// on (cached per region), else a low value.
-  double centre_of_mass_score(RegionId a);
+  struct RegionInfo {
+    bool done = false;
+    std::vector<RegionId> supporters;  ///< what the region stands on
+    bool hidden = false;               ///< supporters found by the hidden-contact rule
+    double com = 1.0;  ///< 1 when its centre of mass is over its supporters' contact hull, else 0.4
+    double tilt = 0.0;
+  };
+  /// Per-region analysis, computed on first use (n pair features per region).
+  const RegionInfo& info(RegionId a);
 
   const Scene& scene_;
   GeometricConfig config_;
-  std::vector<double> com_cache_;  ///< per region, < 0 = not computed
+  std::vector<RegionInfo> info_;
 };
 
 }  // namespace unstack::support

@@ -63,7 +63,8 @@ TEST(SupportGeometric, BallInTrayIsContained) {
 }
 
 // A slab leaning on a 20 cm box: built as a staircase of 2 cm steps (one label) from its foot on
-// the table at x = -0.08 to its top edge against the box's face x = 0.
+// the table at x = -0.08 to its top edge against the box's face x = 0, its normals those of the
+// slab it approximates (tilted 18 degrees from vertical).
 TEST(SupportGeometric, LeaningSlabIsSupportedFromTheSide) {
   ToyWorld w;
   w.box(2, {0, -0.06, 0}, {0.1, 0.06, 0.2});
@@ -72,13 +73,30 @@ TEST(SupportGeometric, LeaningSlabIsSupportedFromTheSide) {
     w.box(3, {x_hi - 0.02, -0.05, 0.02 * i}, {x_hi, 0.05, 0.02 * (i + 1)});
   }
   // Seen from the side of the lean so the foot and the top edge are both visible.
-  const Scene s = w.scene(w.render({-0.6, -0.8, 0.6}, {0, 0, 0.08}));
+  auto view = w.render({-0.6, -0.8, 0.6}, {0, 0, 0.08});
+  const Eigen::Vector3d face_W = Eigen::Vector3d(-0.18, 0, 0.06).normalized();
+  const Eigen::Vector3d face_C = view.R_WC.transpose() * face_W;
+  auto normals = view.normals.copy_pixels();
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    if (view.labels.data()[i] == 3) {
+      normals[i] = Point3f{static_cast<float>(face_C.x()), static_cast<float>(face_C.y()),
+                           static_cast<float>(face_C.z())};
+    }
+  }
+  view.normals = NormalImage(view.labels.width(), view.labels.height(), std::move(normals));
+  const Scene s = w.scene(view);
   ASSERT_EQ(s.size(), 3U);
   GeometricSupportModel m(s);
   EXPECT_EQ(m.classify(2, 1).type, SupportType::kSide);
   EXPECT_EQ(m.classify(1, 2).type, SupportType::kNone);  // the box does not lean on the slab
   EXPECT_EQ(m.classify(2, 0).type, SupportType::kBelow);  // it stands on the table
   EXPECT_EQ(m.classify(1, 0).type, SupportType::kBelow);
+  EXPECT_NEAR(m.tilt_deg(2), 18.4, 0.5);
+  EXPECT_NEAR(m.tilt_deg(1), 0.0, 1e-6);  // the box's faces are upright
+  // Upright (the staircase's own normals): no lean, no side support.
+  const Scene plain = w.scene(w.render({-0.6, -0.8, 0.6}, {0, 0, 0.08}));
+  GeometricSupportModel upright(plain);
+  EXPECT_EQ(upright.classify(2, 1).type, SupportType::kNone);
 }
 
 TEST(SupportGeometric, RejectsBadPairs) {

@@ -48,6 +48,7 @@ class ToyWorld {
     Cloud cloud;
     NormalImage normals;
     Eigen::Vector3d gravity_C;
+    Eigen::Matrix3d R_WC;  ///< camera to world rotation
   };
   [[nodiscard]] View render(Eigen::Vector3d eye = {0, -0.9, 1.0},
                             Eigen::Vector3d at = {0, 0, 0.05}, double scale = 1) const {
@@ -92,7 +93,8 @@ class ToyWorld {
       }
     }
     View out{LabelImage(W, H, std::move(lab)), Cloud(W, H, std::move(pts)),
-             NormalImage(W, H, std::move(nrm)), R_WC.transpose() * Eigen::Vector3d(0, 0, -1)};
+             NormalImage(W, H, std::move(nrm)), R_WC.transpose() * Eigen::Vector3d(0, 0, -1),
+             R_WC};
     return out;
   }
 
