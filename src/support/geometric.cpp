@@ -106,7 +106,17 @@ const GeometricSupportModel::RegionInfo& GeometricSupportModel::info(RegionId a)
   // Nothing visible holds A: gravity says something under it does, its contact hidden (table
   // legs behind the top, an object's bottom behind what stands in front). The highest region
   // whose top lies under A's bottom and overlaps its footprint.
-  if (r.supporters.empty()) {
+  // Not when A lies inside something (a can in a tray: the tray holds it).
+  bool inside = false;
+  for (RegionId c = 0; c < scene_.size() && r.supporters.empty() && !inside; ++c) {
+    if (c == a || scene_.region(c).is_plane()) continue;
+    if (!poly::intersect(A.footprint, scene_.region(c).footprint).empty() &&
+        feature(pair_features(scene_, a, c), PairFeature::kContainment) >= config_.containment_low &&
+        scene_.region(c).top - A.bottom > config_.sunk_low) {
+      inside = true;
+    }
+  }
+  if (r.supporters.empty() && !inside) {
     double best = -std::numeric_limits<double>::infinity();
     std::optional<RegionId> under;
     for (RegionId c = 0; c < scene_.size(); ++c) {
@@ -206,7 +216,8 @@ SupportDistribution GeometricSupportModel::distribution(RegionId a, RegionId b,
   if (!B.is_plane()) {
     contain = ramp(feature(f, PairFeature::kContainment), config_.containment_low,
                    config_.containment_high) *
-              (B.footprint_area > A.footprint_area ? 1.0 : 0.2);
+              (B.footprint_area > A.footprint_area ? 1.0 : 0.2) *
+              ramp(B.top - A.bottom, config_.sunk_low, config_.sunk_high);
     below *= 1.0 - contain;  // resting on a container's inner floor is containment
   }
 

@@ -13,7 +13,9 @@
 //             on A), A's top leans towards B (its top band is offset from its base towards B),
 //             A's faces are tilted (median elevation of its sideways normals), and neither rests
 //             on the other from below;
-//  - contain: most of A's points lie inside B's 3D hull, B is not a plane and is wider than A;
+//  - contain: most of A's points lie inside B's 3D hull, A's bottom is below B's top (inside, not
+//             on it), B is not a plane and is wider than A; the hidden-contact rule above does
+//             not apply to an object inside something;
 //  - none:    otherwise.
 // Each rule gives a soft score in [0, 1]; the distribution is the normalised scores with
 // none = prod(1 - score).
@@ -36,6 +38,10 @@ struct GeometricConfig {
   /// Containment share ramp: score 0 at containment_low, 1 at containment_high.
   double containment_low = 0.3;
   double containment_high = 0.6;
+  /// ... and A's bottom sunk below B's top (ramp from sunk_low to sunk_high, metres): a plate on
+  /// a box lies within the box's hull tolerance, yet on top of it.
+  double sunk_low = 0.005;
+  double sunk_high = 0.02;
   /// Lowest relative contact height on A for a lean: ramp from lean_low to lean_high.
   double lean_low = 0.3;
   double lean_high = 0.6;
