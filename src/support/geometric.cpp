@@ -65,6 +65,15 @@ PairResult most_probable(const SupportDistribution& p) noexcept {
   return PairResult{static_cast<SupportType>(best), p[best]};
 }
 
+SupportDistribution normalised(const SupportDistribution& o) noexcept {
+  double sum = 0;
+  for (const double v : o) sum += std::max(v, 0.0);
+  if (!(sum > 0)) return SupportDistribution{0, 0, 0, 1};
+  SupportDistribution p{};
+  for (std::size_t k = 0; k < p.size(); ++k) p[k] = std::max(o[k], 0.0) / sum;
+  return p;
+}
+
 GeometricSupportModel::GeometricSupportModel(const Scene& scene, GeometricConfig config)
     : scene_(scene), config_(config), info_(scene.size()) {}
 

@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
+#include <utility>
 
 #include "unstack/support/relations.hpp"
 
@@ -28,5 +30,23 @@ class ProbabilisticPairClassifier : public PairClassifier {
     return most_probable(distribution(a, b));
   }
 };
+
+/// A ProbabilisticPairClassifier from a function, e.g. to hand a learned model's outputs to the
+/// fusion: FunctionPairClassifier f([&](RegionId a, RegionId b) { return ...; }).
+class FunctionPairClassifier final : public ProbabilisticPairClassifier {
+ public:
+  using Function = std::function<SupportDistribution(RegionId, RegionId)>;
+  explicit FunctionPairClassifier(Function f) : f_(std::move(f)) {}
+  [[nodiscard]] SupportDistribution distribution(RegionId a, RegionId b) override {
+    return f_(a, b);
+  }
+
+ private:
+  Function f_;
+};
+
+/// `outputs` (any non-negative scores, e.g. sigmoid outputs) divided by their sum; all zero gives
+/// certain none.
+[[nodiscard]] SupportDistribution normalised(const SupportDistribution& outputs) noexcept;
 
 }  // namespace unstack::support

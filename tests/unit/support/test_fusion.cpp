@@ -125,6 +125,22 @@ TEST(SupportFusion, ContainmentVeto) {
   EXPECT_EQ(learned.calls, 2U);  // one learned call per fused call (vetoed() asks nothing)
 }
 
+// A learned model's raw outputs through FunctionPairClassifier and normalised().
+TEST(SupportFusion, FunctionAdapterAndNormalisation) {
+  EXPECT_EQ(normalised({2, 1, 1, 0}), (SupportDistribution{0.5, 0.25, 0.25, 0}));
+  EXPECT_EQ(normalised({0, 0, 0, 0}), (SupportDistribution{0, 0, 0, 1}));
+  const Scene s = box_on_box();
+  GeometricSupportModel geo(s);
+  FunctionPairClassifier learned([](RegionId a, RegionId b) {
+    return normalised(a == 2 && b == 1 ? SupportDistribution{0.1, 0.9, 0, 0.3}
+                                       : SupportDistribution{0, 0, 0, 1});
+  });
+  EXPECT_EQ(learned.classify(2, 1).type, SupportType::kSide);
+  FusedSupportClassifier fused(learned, geo);
+  EXPECT_EQ(fused.classify(2, 1).type, SupportType::kBelow);  // the geometry is sure
+  EXPECT_EQ(fused.classify(1, 2).type, SupportType::kNone);
+}
+
 TEST(SupportFusion, RejectsBadWeights) {
   const Scene s = box_on_box();
   StubLearned learned;
