@@ -69,7 +69,7 @@ int run_track(const TrackOptions& o) {
     if (s.sift_ran) {
       ++sift;
       sift_ms.push_back(s.ms);
-    } else {
+    } else if (s.status == target::TrackStatus::kTracked) {
       track_ms.push_back(s.ms);
     }
     ++n;

@@ -456,10 +456,11 @@ struct TargetTracker::Impl {
     if (!ref.empty()) ids = overlap(seg, {0, 0}, seen);
     const bool back_here = !ids.empty() && seen >= cfg.refresh_visible;
     if (appearance) {
-      if (back_here || lost_frames % std::max(1, cfg.lost_retry_frames) == 0) {
+      const int every = std::max(1, cfg.lost_retry_frames);
+      if (back_here || lost_frames % every == 0) {
         if (run_sift(s, f, seg)) return s;
       }
-      lose(s, "lost");
+      lose(s, "lost (next detection in " + std::to_string(every - lost_frames % every) + " frames)");
       return s;
     }
     if (back_here) {
