@@ -248,7 +248,13 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
                                 : cap(poly::signed_distance(B.support_polygon, A.centroid.head<2>())));
   const double ov = std::min(A.top, B.top) - std::max(A.bottom, B.bottom);
   set(PairFeature::kVerticalOverlap, std::clamp(ov / std::max(A.top - A.bottom, 1e-3), 0.0, 1.0));
-  set(PairFeature::kHorizontalGap, cap(poly::distance(A.footprint, B.footprint)));
+  // Horizontal gap: exact for footprints whose boxes are within kFarPair, else the distance of
+  // their boxes in (x, y) (a lower bound), like the min distance.
+  double dx = std::max({A.box_min.x() - B.box_max.x(), B.box_min.x() - A.box_max.x(), 0.0});
+  double dy = std::max({A.box_min.y() - B.box_max.y(), B.box_min.y() - A.box_max.y(), 0.0});
+  const double xy_gap = std::hypot(dx, dy);
+  set(PairFeature::kHorizontalGap,
+      cap(xy_gap > kFarPair ? xy_gap : poly::distance(A.footprint, B.footprint)));
   set(PairFeature::kBIsPlane, B.is_plane() ? 1.0 : 0.0);
   return f;
 }

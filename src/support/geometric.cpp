@@ -118,10 +118,17 @@ const GeometricSupportModel::RegionInfo& GeometricSupportModel::info(RegionId a)
   // Not when A lies inside something (a can in a tray: the tray holds it).
   bool inside = false;
   for (RegionId c = 0; c < scene_.size() && r.supporters.empty() && !inside; ++c) {
-    if (c == a || scene_.region(c).is_plane()) continue;
-    if (!poly::intersect(A.footprint, scene_.region(c).footprint).empty() &&
-        feature(pair_features(scene_, a, c), PairFeature::kContainment) >= config_.containment_low &&
-        scene_.region(c).top - A.bottom > config_.sunk_low) {
+    const SceneRegion& C = scene_.region(c);
+    if (c == a || A.is_plane() || C.is_plane() || C.top - A.bottom <= config_.sunk_low ||
+        C.footprint_area <= A.footprint_area) {
+      continue;  // a container is an object wider than what it holds, its top above A's bottom
+    }
+    if (C.box_min.x() > A.box_max.x() || A.box_min.x() > C.box_max.x() ||
+        C.box_min.y() > A.box_max.y() || A.box_min.y() > C.box_max.y()) {
+      continue;  // footprints apart
+    }
+    if (feature(pair_features(scene_, a, c), PairFeature::kContainment) >=
+        config_.containment_low) {
       inside = true;
     }
   }
