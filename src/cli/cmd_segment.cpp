@@ -1,12 +1,14 @@
 // unstack segment SOURCE --out DIR: per frame N (six digits from 0) N.labels.png (16-bit region
 // ids on the RGB grid, 0 = none), N.overlay.png (regions tinted over the RGB image, boundaries
-// white) and N.json (regions: id, kind, pixels, centroid and 3D box in the RGB camera frame).
+// white) and N.json (regions: id, kind, pixels, centroid and 3D box in the RGB camera frame,
+// structure class and its probability from the structure model, docs/CLASSIFY.md).
 // Format: docs/SEGMENTATION.md.
 #include <cstdio>
 #include <filesystem>
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
+#include "unstack/classify/structure.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/segment/segmentation_io.hpp"
@@ -21,9 +23,17 @@ struct SegmentOptions {
   std::string out;
   std::string filter = "joint-bilateral";
   std::size_t max_frames = 0;
+  std::string structure_model;  ///< empty = the default model
+  bool no_structure = false;
 };
 
 int run_segment(const SegmentOptions& o) {
+  classify::StructureClassifier structure;
+  if (!o.no_structure) {
+    structure = classify::StructureClassifier::load(o.structure_model.empty()
+                                                        ? classify::default_structure_model()
+                                                        : fs::path(o.structure_model));
+  }
   auto rec = open_source(o.source);
   fs::create_directories(o.out);
   SegmenterConfig config;
@@ -45,7 +55,16 @@ int run_segment(const SegmentOptions& o) {
       continue;
     }
     if (!f) break;
-    write_segmentation(o.out, n, *f, segmenter.segment(*f));
+    const DepthStageResult depth = segmenter.depth_stage().process(*f);
+    const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
+    const Segmentation seg = segmenter.segment(depth, rgb);
+    std::vector<RegionStructure> classes;
+    if (!structure.empty()) {
+      for (const classify::StructurePrediction& p : structure.predict(seg, depth, rgb)) {
+        classes.push_back({p.id, p.cls, p.probability});
+      }
+    }
+    write_segmentation(o.out, n, *f, seg, classes);
     ++n;
   }
   progress.finish();
@@ -62,6 +81,11 @@ UNSTACK_COMMAND(segment, "Segment frames into planes and objects (labels, overla
                   app.add_option("--depth-filter", o->filter,
                                  "Depth stage filter: none, box, joint-bilateral, guided, fgs");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
+                  app.add_option("--structure-model", o->structure_model,
+                                 "Structure-class model (default config/models/structure.yml, "
+                                 "or $UNSTACK_MODELS/structure.yml)");
+                  app.add_flag("--no-structure", o->no_structure,
+                               "Do not classify regions (no structure_class in N.json)");
                   return [o] { return run_segment(*o); };
                 });
 

@@ -27,7 +27,7 @@ nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 }  // namespace
 
 void write_segmentation(const std::filesystem::path& dir, std::size_t n, const Frame& frame,
-                        const Segmentation& s) {
+                        const Segmentation& s, std::span<const RegionStructure> structure) {
   char stem[32];
   std::snprintf(stem, sizeof stem, "%06zu", n);
   const int w = s.labels.width(), h = s.labels.height();
@@ -79,6 +79,12 @@ void write_segmentation(const std::filesystem::path& dir, std::size_t n, const F
     jr["box_max"] = vec(r.box_max);
     jr["bbox_2d"] = {r.x0, r.y0, r.x1, r.y1};
     if (r.kind == RegionKind::kPlane) jr["normal"] = vec(r.normal);
+    for (const RegionStructure& c : structure) {
+      if (c.id != r.id) continue;
+      jr["structure_class"] = std::string(structure_class_name(c.cls));
+      jr["structure_probability"] = c.probability;
+      break;
+    }
     j["regions"].push_back(jr);
   }
   const std::filesystem::path json_path = dir / (std::string(stem) + ".json");

@@ -22,3 +22,6 @@ endif()
 if(TARGET unstack_support)  # H3: pair features and the geometric model
   unstack_add_benchmark(bench_features SOURCES bench_features.cpp LIBS unstack_support)
 endif()
+if(TARGET unstack_classify)
+  unstack_add_benchmark(bench_classify SOURCES bench_classify.cpp LIBS unstack_classify)
+endif()

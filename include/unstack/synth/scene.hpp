@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "unstack/core/image.hpp"
+#include "unstack/core/structure.hpp"
 #include "unstack/support/relations.hpp"
 
 namespace unstack::synth {
@@ -35,7 +36,8 @@ struct Primitive {
   double wall = 0.0;                                       ///< metres, open shapes only
 };
 
-enum class StructureClass : std::uint8_t { kFloor, kWall, kFurniture, kGraspable, kOther };
+/// The project-wide structure class (core/structure.hpp), re-exported here.
+using StructureClass = unstack::StructureClass;
 
 enum class ObjectKind : std::uint8_t {
   kFloor,
