@@ -1,9 +1,11 @@
 // The geometric support model's support-class accuracy on ground-truth regions of synthetic
 // scenes (train and test splits). Every ordered pair of visible regions is classified and
 // compared with the construction record. UNSTACK_GEOMETRIC_EVAL_SCENES=N sets the number of
-// scenes per split (default 4, the figures in docs/FEATURES.md use 40).
+// scenes per split (default 4, the figures in docs/FEATURES.md use 40);
+// UNSTACK_GEOMETRIC_EVAL_SKIP=K skips the first K scenes of each split (scenes never looked at).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -48,12 +50,12 @@ struct Confusion {
   }
 };
 
-std::size_t scenes_per_split() {
-  if (const char* e = std::getenv("UNSTACK_GEOMETRIC_EVAL_SCENES")) {
+std::size_t env_count(const char* name, std::size_t fallback) {
+  if (const char* e = std::getenv(name)) {
     const long v = std::strtol(e, nullptr, 10);
-    if (v > 0) return static_cast<std::size_t>(v);
+    if (v >= 0) return static_cast<std::size_t>(v);
   }
-  return 4;
+  return fallback;
 }
 
 synth::SceneKind kind_of(std::uint64_t seed) {
@@ -63,12 +65,12 @@ synth::SceneKind kind_of(std::uint64_t seed) {
   return kinds[(seed + seed / 10) % 4];  // every kind in every split
 }
 
-Confusion evaluate(synth::Split split, std::size_t scenes) {
+Confusion evaluate(synth::Split split, std::size_t skip, std::size_t scenes) {
   Confusion c;
-  std::size_t done = 0;
-  for (std::uint64_t seed = 0; done < scenes; ++seed) {
+  std::size_t seen = 0;
+  for (std::uint64_t seed = 0; seen < skip + scenes; ++seed) {
     if (synth::split_of_seed(seed) != split) continue;
-    ++done;
+    if (seen++ < skip) continue;
     const SynthSupportSample s = synth_support_sample(seed, kind_of(seed));
     GeometricSupportModel model(s.regions);
     const std::size_t n = s.regions.size();
@@ -98,9 +100,10 @@ void print(const char* name, const Confusion& c) {
 
 // Floors well below the measured figures (docs/FEATURES.md), so a regression fails.
 TEST(SupportGeometricSynth, AccuracyOnGroundTruthRegions) {
-  const std::size_t n = scenes_per_split();
-  const Confusion train = evaluate(synth::Split::kTrain, n);
-  const Confusion test = evaluate(synth::Split::kTest, n);
+  const std::size_t n = std::max<std::size_t>(1, env_count("UNSTACK_GEOMETRIC_EVAL_SCENES", 4));
+  const std::size_t skip = env_count("UNSTACK_GEOMETRIC_EVAL_SKIP", 0);
+  const Confusion train = evaluate(synth::Split::kTrain, skip, n);
+  const Confusion test = evaluate(synth::Split::kTest, skip, n);
   print("train", train);
   print("test", test);
   for (const Confusion* c : {&train, &test}) {
