@@ -133,9 +133,22 @@ FakenectRecording::FakenectRecording(const fs::path& dir,
   const auto unpaired_depth = std::count_if(frames_.begin(), frames_.end(),
                                             [](const Slot& s) { return !s.rgb; });
   if (unpaired_depth > 0) {
-    info_.problems.push_back(std::to_string(unpaired_depth) +
+    info_.problems.push_back(index.string() + ": " + std::to_string(unpaired_depth) +
                              " depth frame(s) have no RGB image within " +
                              std::to_string(options.rgb_tolerance) + " s");
+  }
+  // A stretch without depth: 3 or more RGB images in a row that no depth frame took (a single
+  // unused one is normal, the two streams run at slightly different rates).
+  for (std::size_t i = 0; i < rgb.size();) {
+    std::size_t j = i;
+    while (j < rgb.size() && !rgb_used[j]) ++j;
+    if (j - i >= 3) {
+      info_.problems.push_back(index.string() + ":" + std::to_string(rgb[i].line) + "-" +
+                               std::to_string(rgb[j - 1].line) + ": " + std::to_string(j - i) +
+                               " RGB images in a row have no depth frame (no depth for " +
+                               std::to_string(rgb[j - 1].host_time - rgb[i].host_time) + " s)");
+    }
+    i = j == i ? i + 1 : j;
   }
 }
 

@@ -1,17 +1,10 @@
-// libFuzzer target: one PCD file as drivers/pcd loads it (open_pcd(): header check, PCL's reader,
-// intrinsics fit) and every frame read from it.
-#include <pcl/console/print.h>
-
+// libFuzzer target: one PCD file as drivers/pcd loads it (open_pcd(): the project's own decoder,
+// drivers/pcd/pcd_format.cpp, then the intrinsics fit) and every frame read from it.
 #include <cstdint>
 #include <string_view>
 
 #include "fuzz_support.hpp"
 #include "unstack/io/recordings.hpp"
-
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // PCL's complaints are not findings
-  return 0;
-}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace unstack;
