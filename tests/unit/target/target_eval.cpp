@@ -8,6 +8,12 @@
 //     scene with the template of an object of the next evaluated seed (never in this scene).
 //     A present case is a true positive when found and at least half the inliers lie on the
 //     object's ground-truth pixels; any other detection is a false positive.
+//   target_eval --sequences [--first 9] [--count 5] [--retry 3]
+//     Tracking over synth:SEED:sequence:30 (a removal, an addition, a move, a hand, camera jitter):
+//     targets are the graspables with at least 3000 visible pixels at frame 0 (template as above),
+//     our segmenter runs on every frame. A frame where at least half of the target's frame-0
+//     pixels are seen is correct when the target is found or tracked with at least half of its
+//     pixels on the object; a frame where less than a tenth is seen is correct when it is lost.
 //   target_eval --write-templates DIR SEED OBJECT...   synth:SEED:sequence objects as DIR/synth-SEED-OBJECT.png
 #include <chrono>
 #include <cstdio>
@@ -20,6 +26,7 @@
 #include "unstack/synth/generator.hpp"
 #include "unstack/synth/recording.hpp"
 #include "unstack/target/detector.hpp"
+#include "unstack/target/tracker.hpp"
 
 using namespace unstack;
 
@@ -38,11 +45,102 @@ double iou(const LabelImage& gt, int id, const LabelImage& seg, const std::vecto
 
 }  // namespace
 
+int run_sequences(std::uint64_t first, int count, int retry, double azimuth, double distance,
+                  const target::DetectorConfig& dc) {
+  const Segmenter segmenter(Calibration::nyu_default());
+  int scored = 0, correct = 0, frames = 0, sift = 0, targets = 0;
+  int vis_scored = 0, vis_correct = 0, hid_scored = 0, hid_correct = 0;
+  std::vector<double> track_ms, sift_ms;
+  for (int k = 0; k < count; ++k) {
+    const std::uint64_t seed = first + 10 * static_cast<std::uint64_t>(k);
+    const synth::SynthRecording rec({seed, synth::SceneKind::kSequence, 30});
+    std::vector<Frame> fr;
+    std::vector<Segmentation> segs;
+    for (std::size_t i = 0; i < rec.size(); ++i) {
+      fr.push_back(rec.frame(i));
+      segs.push_back(segmenter.segment(fr.back()));
+    }
+    const auto& scene = rec.sequence().scene;
+    std::vector<std::size_t> vis0(scene.objects.size() + 1, 0);
+    for (auto l : fr[0].labels()->pixels()) if (l < vis0.size()) ++vis0[l];
+    for (const auto& o : scene.objects) {
+      if (o.structure != synth::StructureClass::kGraspable || vis0[static_cast<std::size_t>(o.id)] < 3000) continue;
+      const auto t = testing::studio_template(o, scene.T_WD, azimuth, distance);
+      std::optional<target::Template> templ;
+      try {
+        templ = target::Template::from_image(t.rgb, t.mask, "t", dc);
+      } catch (const target::TemplateError&) {
+        continue;
+      }
+      ++targets;
+      target::TrackerConfig cfg;
+      cfg.detector = dc;
+      cfg.lost_retry_frames = retry;
+      target::TargetTracker tracker(target::parse_target("template:t"), *templ, cfg);
+      std::string states;
+      for (std::size_t i = 0; i < fr.size(); ++i) {
+        const auto st = tracker.update(fr[i], segs[i]);
+        ++frames;
+        if (st.sift_ran) {
+          ++sift;
+          sift_ms.push_back(st.ms);
+        } else if (st.status == target::TrackStatus::kTracked) {
+          track_ms.push_back(st.ms);
+        }
+        std::size_t seen = 0, on = 0, all = 0;
+        const auto& gt = *fr[i].labels();
+        for (std::size_t p = 0; p < gt.size(); ++p) {
+          const bool is_o = gt.data()[p] == o.id;
+          seen += is_o;
+          if (std::find(st.regions.begin(), st.regions.end(), segs[i].labels.data()[p]) != st.regions.end()) {
+            ++all;
+            on += is_o;
+          }
+        }
+        const double v = static_cast<double>(seen) / static_cast<double>(vis0[static_cast<std::size_t>(o.id)]);
+        char c = '.';
+        if (v >= 0.5) {
+          const bool ok = st.status != target::TrackStatus::kLost && 2 * on >= all && all > 0;
+          ++scored;
+          ++vis_scored;
+          correct += ok;
+          vis_correct += ok;
+          c = ok ? (st.status == target::TrackStatus::kFound ? 'F' : 'T') : 'x';
+        } else if (v < 0.1) {
+          const bool ok = st.status == target::TrackStatus::kLost;
+          ++scored;
+          ++hid_scored;
+          correct += ok;
+          hid_correct += ok;
+          c = ok ? 'L' : 'x';
+        }
+        states += c;
+      }
+      std::printf("seq %llu object %d (%s, %zu px): %s\n", static_cast<unsigned long long>(seed), o.id,
+                  to_string(o.kind), vis0[static_cast<std::size_t>(o.id)], states.c_str());
+      std::fflush(stdout);
+    }
+  }
+  std::sort(track_ms.begin(), track_ms.end());
+  std::sort(sift_ms.begin(), sift_ms.end());
+  std::printf("\nsequences %d, targets %d, frames %d, retry %d: correct %.3f of %d scored frames "
+              "(seen: %d/%d, hidden: %d/%d); SIFT on %.3f of frames (median %.1f ms), tracked "
+              "median %.2f ms\n",
+              count, targets, frames, retry, scored ? static_cast<double>(correct) / scored : 0.0, scored,
+              vis_correct, vis_scored, hid_correct, hid_scored,
+              frames ? static_cast<double>(sift) / frames : 0.0,
+              sift_ms.empty() ? 0.0 : sift_ms[sift_ms.size() / 2],
+              track_ms.empty() ? 0.0 : track_ms[track_ms.size() / 2]);
+  return 0;
+}
+
 int main(int argc, char** argv) {
   std::uint64_t first = 9;
   int count = 20, min_visible = 1500;
   double azimuth = 0.15, distance = 0.6;
   target::DetectorConfig dc;
+  bool sequences = false;
+  int retry = 3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
@@ -62,7 +160,9 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (a == "--first") first = std::stoull(next());
+    if (a == "--sequences") sequences = true;
+    else if (a == "--retry") retry = std::stoi(next());
+    else if (a == "--first") first = std::stoull(next());
     else if (a == "--count") count = std::stoi(next());
     else if (a == "--azimuth") azimuth = std::stod(next());
     else if (a == "--distance") distance = std::stod(next());
@@ -75,6 +175,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (sequences) return run_sequences(first, count, retry, azimuth, distance, dc);
   const target::Detector detector(dc);
   const Segmenter segmenter(Calibration::nyu_default());
   int tp = 0, fp = 0, fn = 0, tn = 0, present = 0, absent = 0, featureless = 0;
