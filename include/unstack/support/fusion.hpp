@@ -19,11 +19,13 @@ namespace unstack::support {
 struct FusionConfig {
   enum class Rule { kProduct, kAverage };
   Rule rule = Rule::kProduct;
+  /// Defaults chosen on the synthetic train split (docs/FEATURES.md, "Fusion"): the learned
+  /// model finds more supports, the geometric model rejects more false ones.
   double learned_weight = 1.0;
-  double geometric_weight = 1.0;
+  double geometric_weight = 0.5;
   /// Lower bound of the geometric probabilities in the product (the geometric model's hard zeros
   /// would otherwise be vetoes of their own).
-  double geometric_floor = 0.02;
+  double geometric_floor = 0.1;
   bool veto = true;
   double veto_factor = 0.0;
   /// Veto thresholds: no support at all when the samples are farther apart than this (metres,

@@ -11,3 +11,7 @@ unstack_add_gtest(test_support_features
 unstack_add_gtest(test_support_scene_synth  # H3: scenes from synthetic frames
   SOURCES test_scene_synth.cpp test_geometric_synth.cpp
   LIBS unstack_support_synth)
+if(TARGET unstack_classify)  # H3: learned vs geometric vs fused on synthetic scenes
+  unstack_add_gtest(test_support_fusion_synth SOURCES test_fusion_synth.cpp
+                    LIBS unstack_support_synth unstack_classify)
+endif()

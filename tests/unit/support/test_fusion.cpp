@@ -132,7 +132,7 @@ TEST(SupportFusion, FunctionAdapterAndNormalisation) {
   const Scene s = box_on_box();
   GeometricSupportModel geo(s);
   FunctionPairClassifier learned([](RegionId a, RegionId b) {
-    return normalised(a == 2 && b == 1 ? SupportDistribution{0.1, 0.9, 0, 0.3}
+    return normalised(a == 2 && b == 1 ? SupportDistribution{0.3, 0.5, 0, 0.2}
                                        : SupportDistribution{0, 0, 0, 1});
   });
   EXPECT_EQ(learned.classify(2, 1).type, SupportType::kSide);
