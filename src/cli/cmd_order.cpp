@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/view_options.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/support/inference.hpp"
 #include "unstack/support/order.hpp"
@@ -29,6 +30,7 @@ struct OrderOptions {
   std::string relations;
   std::string target;
   bool all_pairs = false;
+  std::string dot;  // --dot FILE: the tree of support and the order as Graphviz DOT
 };
 
 /// A relations file, checked: ids are indices into `objects`.
@@ -75,6 +77,28 @@ ordered_json relations_json(const Scene& scene, const std::vector<SupportRelatio
   ordered_json list = ordered_json::array();
   for (const SupportRelation& r : relations) list.push_back(relation_json(scene, r));
   return list;
+}
+
+// The plan as a picture (cli/view_options.hpp): objects are regions 1..n in file order.
+void write_order_dot(const std::string& path, const Scene& scene, RegionId target,
+                     const support::SupportPlan& plan) {
+  if (scene.objects.size() >= 65535) throw InputError(path, "--dot: too many objects to draw");
+  const auto id = [](RegionId r) { return static_cast<std::uint16_t>(r + 1); };
+  viz::SceneView view;
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    viz::RegionView r;
+    r.id = id(i);
+    r.name = scene.objects[i];
+    view.regions.push_back(std::move(r));
+  }
+  view.target = id(target);
+  for (const SupportRelation& e : plan.tree.edges) {
+    view.relations.push_back({id(e.supporter), id(e.supported), e.type, e.probability});
+  }
+  for (const RegionId r : plan.order) view.order.push_back(id(r));
+  view.title = "support order for " + scene.objects[target];
+  const std::string png = write_plan_dot(path, view);
+  std::cerr << "wrote " << path << (png.empty() ? "" : " and " + png) << "\n";
 }
 
 int run_order(const OrderOptions& opts) {
@@ -137,6 +161,7 @@ int run_order(const OrderOptions& opts) {
   out["steps"] = std::move(steps);
   out["stable"] = plan.stable();
   std::cout << out.dump(2) << "\n";
+  if (!opts.dot.empty()) write_order_dot(opts.dot, scene, target, plan);
   return static_cast<int>(ExitCode::kOk);
 }
 
@@ -151,6 +176,9 @@ UNSTACK_COMMAND(order, "Plan the removal order above a target from given support
                   app.add_option("--target", opts->target, "id of the object to pick")->required();
                   app.add_flag("--all-pairs", opts->all_pairs,
                                "classify every ordered pair instead of the hierarchical scheme");
+                  app.add_option("--dot", opts->dot,
+                                 "also write the tree of support and the order as Graphviz DOT to "
+                                 "FILE (and FILE.png when Graphviz is installed)");
                   return [opts] { return run_order(*opts); };
                 });
 

@@ -6,6 +6,7 @@
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
+#include "cli/view_options.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/io/replay.hpp"
 #include "unstack/pipeline/stages.hpp"
@@ -30,6 +31,7 @@ struct ReplayCliOptions {
   std::string runner = "graph";  // "graph" (the product) or "seq" (the reference)
   int threads = 0;
   std::size_t in_flight = 0;
+  ViewOptions view;  // --overlay, --video, --dot, --view (cli/view_options.hpp)
 };
 
 // Replay through the pipeline: paced replay drops the oldest unstarted frame when busy (like
@@ -43,19 +45,22 @@ int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const Sou
   ro.max_in_flight = o.in_flight;
   ro.drop_when_busy = speed > 0;
   ro.trace = !o.trace.empty();
-  ro.should_stop = [] { return interrupted(); };
+  ViewOutputs views(o.view, info);
+  ro.should_stop = [&views] { return interrupted() || views.stop_requested(); };
   const bool events = o.frames;
   Progress progress("replay", expected_frames);
   std::size_t done = 0;
   // The sink runs serially, in frame order, so it may print and count without a lock.
   const auto r = pipeline::run(
       replayer, p,
-      [events, &progress, &done](const pipeline::FrameContext& ctx) {
+      [events, &progress, &done, &views](const pipeline::FrameContext& ctx) {
         if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
+        views.on_frame(ctx.frame());
         progress.update(++done);
       },
       ro);
   progress.finish();
+  views.finish();
   const auto& st = replayer.stats();
   std::fprintf(stderr,
                "replayed %llu frames (%llu corrupt skipped, %llu loops, %llu dropped) in %.3f s, "
@@ -149,6 +154,7 @@ UNSTACK_COMMAND(replay, "Replay a recording through the pipeline (pacing, loopin
                       ->check(CLI::NonNegativeNumber);
                   app.add_option("--in-flight", o->in_flight,
                                  "Frames in flight at most (0 = threads + 1)");
+                  add_view_options(app, o->view);
                   return [o] { return run_replay(*o); };
                 });
 

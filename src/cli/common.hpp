@@ -25,19 +25,30 @@ std::unique_ptr<Recording> open_source(const SourceOptions& options);
 void install_interrupt_handlers();
 bool interrupted();
 
-/// A progress line on a terminal (rate and time left), or nothing when stderr is a log.
+/// Progress of long work on stderr. On a terminal: a bar with the count, the rate and the time left
+/// (a count and a rate when the total is unknown, 0), redrawn at most 10 times a second and
+/// replaced by a one-line summary at finish(). Not on a terminal: quiet. UNSTACK_PROGRESS=lines
+/// prints that one summary line per stage instead, =bar forces the bar, =off silences it.
 class Progress {
  public:
   Progress(std::string what, std::size_t total);
   void update(std::size_t done);
   void finish();
 
+  /// The bar as drawn for `done` of `total` after `elapsed_s`, fitted to `columns` characters.
+  [[nodiscard]] static std::string format_bar(const std::string& what, std::size_t done,
+                                              std::size_t total, double elapsed_s, int columns);
+
  private:
+  enum class Mode { kQuiet, kBar, kLines };
   std::string what_;
   std::size_t total_;
   double start_;
   double last_draw_ = 0;
   bool tty_;
+  Mode mode_ = Mode::kQuiet;
+  std::size_t done_ = 0;
+  bool finished_ = false;
 };
 
 }  // namespace unstack::cli
