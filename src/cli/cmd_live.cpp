@@ -12,6 +12,7 @@
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
+#include "cli/view_options.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/drivers/freenect.hpp"
 #include "unstack/pipeline/stages.hpp"
@@ -39,6 +40,7 @@ struct LiveCliOptions {
   int threads = 0;
   std::size_t in_flight = 0;
   std::string runner = "graph";
+  ViewOptions view;  // --overlay, --video, --dot, --view (cli/view_options.hpp)
 };
 
 std::chrono::milliseconds to_ms(double s) {
@@ -82,15 +84,18 @@ int run_live(const LiveCliOptions& o) {
     ro.drop_when_busy = true;
     ro.latency_from_host_time = true;
     ro.trace = !o.trace.empty();
-    ro.should_stop = [] { return interrupted(); };
+    ViewOutputs views(o.view, source.info());
+    ro.should_stop = [&views] { return interrupted() || views.stop_requested(); };
     if (o.frames >= 0) ro.max_frames = static_cast<std::uint64_t>(o.frames);
     const bool events = !o.no_events;
     result = pipeline::run(
         source, p,
-        [events](const pipeline::FrameContext& ctx) {
+        [events, &views](const pipeline::FrameContext& ctx) {
           if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
+          views.on_frame(ctx.frame());
         },
         ro);
+    views.finish();
     live_stats = source.stats();
   }  // the source stops its readers here (or abandons stalled ones)
 
@@ -176,6 +181,7 @@ UNSTACK_COMMAND(
       app.add_option("--threads", o->threads, "Graph worker threads (0 = all cores)")
           ->check(CLI::NonNegativeNumber);
       app.add_option("--in-flight", o->in_flight, "Frames in flight at most (0 = threads + 1)");
+      add_view_options(app, o->view);
       app.add_option("--runner", o->runner, "graph (default) or seq")
           ->check(CLI::IsMember({"graph", "seq"}));
       return [o] { return run_live(*o); };

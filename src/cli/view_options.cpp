@@ -183,6 +183,16 @@ void ViewOutputs::on_frame(const Frame& frame) {
     for (const auto& e : impl_->sequence->events) {
       plan_event = plan_event || e.frame == frame.origin().index;
     }
+  } else if (impl_->last_view) {
+    // Labelled recordings (OSD: one scene per file): another set of regions is another scene.
+    const auto& a = impl_->last_view->regions;
+    const auto& b = v.regions;
+    bool same = a.size() == b.size();
+    for (std::size_t i = 0; same && i < a.size(); ++i) {
+      same = a[i].id == b[i].id && a[i].x0 == b[i].x0 && a[i].y0 == b[i].y0 &&
+             a[i].x1 == b[i].x1 && a[i].y1 == b[i].y1;
+    }
+    plan_event = plan_event || !same;
   }
   impl_->deliver(frame, v, plan_event);
   impl_->last_view = v;
