@@ -248,7 +248,7 @@ int run_plan(const PlanCliOptions& o) {
       j["frame"] = n;
       j["source"] = rec->info().location;
       j["classifier"] = o.classifier;
-      j["regions"] = o.regions;
+      j["region_source"] = o.regions;
       j["target_spec"] = o.target;
       const nlohmann::ordered_json pj = plan::to_json(p);
       for (auto it = pj.begin(); it != pj.end(); ++it) j[it.key()] = *it;
