@@ -18,6 +18,7 @@ Pipeline make_frame_pipeline(const PipelineConfig& config) {
         config.templates_dir.empty() ? target::default_templates_dir() : config.templates_dir;
     p.add(TargetStage(target::parse_target(*config.target), dir));
   }
+  p.add(PlanStage(config.plan));
   return p;
 }
 

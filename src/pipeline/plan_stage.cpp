@@ -1,0 +1,254 @@
+#include "unstack/pipeline/plan_stage.hpp"
+#include "unstack/pipeline/target_stage.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+#include "unstack/classify/structure.hpp"
+#include "unstack/classify/support_classifier.hpp"
+#include "unstack/core/error.hpp"
+#include "unstack/pipeline/perception_stages.hpp"
+#include "unstack/support/fusion.hpp"
+#include "unstack/support/features.hpp"
+#include "unstack/support/geometric.hpp"
+#include "unstack/support/pair_probabilities.hpp"
+#include "unstack/support/scene.hpp"
+#include "unstack/plan/scene_plan.hpp"
+
+namespace unstack::pipeline {
+
+namespace {
+
+using Versions = std::map<std::uint16_t, std::uint64_t>;
+
+// Answers classify(a, b) (scene indices) from the scene's classifier, remembering every answer by
+// (id, version) of both regions across frames.
+class CachedClassifier final : public support::PairClassifier {
+ public:
+  using Key = std::tuple<std::uint16_t, std::uint64_t, std::uint16_t, std::uint64_t>;
+  CachedClassifier(support::PairClassifier& base, std::vector<std::uint16_t> labels,
+                   std::vector<std::uint64_t> versions, std::map<Key, support::PairResult>& cache,
+                   PairCacheStats& stats)
+      : base_(base),
+        labels_(std::move(labels)),
+        versions_(std::move(versions)),
+        cache_(cache),
+        stats_(stats) {}
+
+  support::PairResult classify(support::RegionId a, support::RegionId b) override {
+    const Key key{labels_[a], versions_[a], labels_[b], versions_[b]};
+    if (auto it = cache_.find(key); it != cache_.end()) {
+      ++stats_.hits;
+      ++hits_;
+      return it->second;
+    }
+    ++stats_.misses;
+    ++misses_;
+    const support::PairResult r = base_.classify(a, b);
+    cache_.emplace(key, r);
+    return r;
+  }
+  std::uint64_t hits_ = 0, misses_ = 0;
+
+ private:
+  support::PairClassifier& base_;
+  std::vector<std::uint16_t> labels_;
+  std::vector<std::uint64_t> versions_;
+  std::map<Key, support::PairResult>& cache_;
+  PairCacheStats& stats_;
+};
+
+// The segmentation with the target's regions merged into the first of them (the tracker merges
+// regions of a target that segmentation split).
+Segmentation merge_regions(const Segmentation& seg, const std::vector<std::uint16_t>& ids) {
+  if (ids.size() < 2) return seg;
+  std::vector<std::uint16_t> map(65536);
+  for (std::size_t i = 0; i < map.size(); ++i) map[i] = static_cast<std::uint16_t>(i);
+  for (std::uint16_t id : ids) map[id] = ids.front();
+  std::vector<std::uint16_t> px(seg.labels.data(), seg.labels.data() + seg.labels.size());
+  for (auto& v : px) v = map[v];
+  Segmentation out = seg;
+  out.labels = LabelImage(seg.labels.width(), seg.labels.height(), std::move(px));
+  std::erase_if(out.regions, [&](const Region& r) {
+    return r.id != ids.front() && map[r.id] == ids.front();
+  });
+  return out;
+}
+
+support::StructureClass to_scene_class(StructureClass c) {
+  switch (c) {
+    case StructureClass::kFloor:
+      return support::StructureClass::kFloor;
+    case StructureClass::kWall:
+      return support::StructureClass::kWall;
+    case StructureClass::kFurniture:
+      return support::StructureClass::kFurniture;
+    case StructureClass::kGraspable:
+      return support::StructureClass::kGraspable;
+    case StructureClass::kOther:
+      break;
+  }
+  return support::StructureClass::kOther;
+}
+
+}  // namespace
+
+std::string_view to_string(SupportModelKind kind) noexcept {
+  switch (kind) {
+    case SupportModelKind::kGeometric:
+      return "geometric";
+    case SupportModelKind::kLearned:
+      return "learned";
+    case SupportModelKind::kFused:
+      return "fused";
+  }
+  return "fused";
+}
+
+SupportModelKind parse_support_model(std::string_view text) {
+  if (text == "geometric") return SupportModelKind::kGeometric;
+  if (text == "learned") return SupportModelKind::kLearned;
+  if (text == "fused") return SupportModelKind::kFused;
+  throw std::invalid_argument("support model must be geometric, learned or fused, not '" +
+                              std::string(text) + "'");
+}
+
+struct PlanStage::State {
+  // (supported id, version, supporter id, version) -> answer, across frames
+  std::map<CachedClassifier::Key, support::PairResult> pairs;
+  PairCacheStats cache;
+  std::map<std::uint16_t, classify::StructurePrediction> structure;
+  std::shared_ptr<const std::map<std::uint16_t, RegionStructure>> structure_out;
+  std::shared_ptr<const plan::FramePlan> plan;
+  std::shared_ptr<const Segmentation> planned_segmentation;
+  std::vector<std::uint16_t> planned_target;
+};
+
+PairCacheStats PlanStage::cache_stats() const noexcept { return state_->cache; }
+
+PlanStage::PlanStage(PlanStageConfig config)
+    : config_(std::move(config)), state_(std::make_shared<State>()) {
+  const auto model_path = [&](const std::filesystem::path& fallback) {
+    return config_.models_dir.empty() ? fallback : config_.models_dir / fallback.filename();
+  };
+  structure_ = std::make_shared<const classify::StructureClassifier>(
+      classify::StructureClassifier::load(model_path(classify::default_structure_model())));
+  if (config_.model != SupportModelKind::kGeometric) {
+    learned_ = std::make_shared<const classify::LearnedSupportModel>(
+        classify::LearnedSupportModel::load(model_path(classify::default_support_model())));
+  }
+}
+
+void PlanStage::process(FrameContext& ctx) {
+  State& st = *state_;
+  const auto& seg = ctx.at<SceneSegmentation>();
+  const TargetOut* tgt = ctx.get<TargetOut>();
+  PlanOut out{st.plan, st.structure_out, false};
+  auto keep = [&](const char* why) {
+    ctx.event()["plan_state"] = why;
+    if (st.plan) ctx.event()["order"] = st.plan->order;
+    ctx.put(std::move(out));
+  };
+  if (!seg.segmentation || !seg.depth) return keep("no-scene");
+
+  const bool new_scene = seg.segmentation != st.planned_segmentation;
+  if (new_scene) {
+    // Structure classes of the regions of a new segmentation.
+    st.structure.clear();
+    const RgbImage rgb = ctx.frame().rgb() ? *ctx.frame().rgb()
+                                           : RgbImage::filled(seg.depth->depth.width(),
+                                                              seg.depth->depth.height(),
+                                                              {128, 128, 128});
+    for (const auto& p : structure_->predict(*seg.segmentation, *seg.depth, rgb)) {
+      st.structure[p.id] = p;
+    }
+    nlohmann::json s = nlohmann::json::object();
+    auto classes = std::make_shared<std::map<std::uint16_t, RegionStructure>>();
+    for (const auto& [id, p] : st.structure) {
+      const std::string name(structure_class_name(p.cls));
+      s[std::to_string(id)] = {{"class", name}, {"p", p.probability}};
+      (*classes)[id] = {name, p.probability};
+    }
+    st.structure_out = classes;
+    out.structure = classes;
+    ctx.event()["structure"] = std::move(s);
+  }
+  if (tgt == nullptr) {
+    st.planned_segmentation = seg.segmentation;
+    return keep("no-target");
+  }
+  if (tgt->state.status == target::TrackStatus::kLost || tgt->state.regions.empty()) {
+    return keep("target-lost");
+  }
+  std::vector<std::uint16_t> target_regions = tgt->state.regions;
+  std::sort(target_regions.begin(), target_regions.end());
+  // Same segmentation: re-plan only when the target is now elsewhere (none of the regions it was
+  // planned on). A target whose region set only gains or loses a fragment from frame to frame (a
+  // small split region, camera shake at its border) keeps its plan.
+  if (!new_scene && st.plan) {
+    const bool overlaps = std::any_of(target_regions.begin(), target_regions.end(), [&](auto id) {
+      return std::binary_search(st.planned_target.begin(), st.planned_target.end(), id);
+    });
+    if (overlaps) return keep("kept");
+  }
+
+  // Re-plan: the scene of this segmentation (target regions merged) with the structure classes,
+  // the configured model over it behind the pair cache, and the planner.
+  const Segmentation merged = merge_regions(*seg.segmentation, target_regions);
+  support::Scene scene = support::build_scene(merged, *seg.depth);
+  const std::uint16_t target_id = target_regions.front();
+  std::vector<std::uint16_t> labels;
+  std::vector<std::uint64_t> versions;
+  for (support::RegionId i = 0; i < scene.size(); ++i) {
+    auto& r = scene.regions[i];
+    if (const auto sc = st.structure.find(r.label); sc != st.structure.end()) {
+      r.structure = to_scene_class(sc->second.cls);
+    }
+    if (r.label == target_id) r.structure = support::StructureClass::kGraspable;
+    labels.push_back(r.label);
+    std::uint64_t v = 0;
+    if (r.label == target_id) {
+      for (std::uint16_t id : target_regions) v = v * 1000003u + seg.versions->at(id);
+    } else {
+      v = seg.versions->at(r.label);
+    }
+    versions.push_back(v);
+  }
+  support::GeometricSupportModel geometric(scene);
+  std::unique_ptr<support::FunctionPairClassifier> learned;
+  std::unique_ptr<support::FusedSupportClassifier> fused;
+  support::PairClassifier* base = &geometric;
+  if (config_.model != SupportModelKind::kGeometric) {
+    // The network's outputs as class probabilities, so they can be fused (support/fusion.hpp).
+    learned = std::make_unique<support::FunctionPairClassifier>(
+        [this, &scene](support::RegionId a, support::RegionId b) {
+          return support::normalised(learned_->outputs(support::pair_features(scene, a, b)));
+        });
+    base = learned.get();
+    if (config_.model == SupportModelKind::kFused) {
+      fused = std::make_unique<support::FusedSupportClassifier>(*learned, geometric);
+      base = fused.get();
+    }
+  }
+  CachedClassifier cached(*base, labels, versions, st.pairs, st.cache);
+  auto plan = std::make_shared<const plan::FramePlan>(
+      plan::plan_scene(scene, target_id, cached, config_.options));
+  ctx.count("cache_hits", cached.hits_);
+  ctx.count("classifier_calls", cached.misses_);
+  st.plan = plan;
+  st.planned_segmentation = seg.segmentation;
+  st.planned_target = target_regions;
+  out.plan = plan;
+  out.fresh = true;
+  ctx.mark_replan();
+  ctx.event()["plan_state"] = "new";
+  ctx.event()["plan"] = nlohmann::json::parse(plan::to_json(*plan).dump());
+  ctx.event()["order"] = plan->order;
+  ctx.event()["cache"] = {{"hits", cached.hits_}, {"calls", cached.misses_}};
+  ctx.put(std::move(out));
+}
+
+}  // namespace unstack::pipeline

@@ -1,0 +1,166 @@
+// The product pipeline on synthetic sequences with exact ground truth (docs/SYNTH.md): a removal
+// at n/4, an addition at n/2 while a hand passes (n/3 for n/4 frames), a move at 3n/4, camera
+// shake every frame. The plan must be made once at the start and re-made exactly once per scene
+// change, never for the hand; each plan's order must agree with the ground truth's for the scene
+// of that frame; the graph runner must give the sequential runner's plans.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <vector>
+
+#include "memory_source.hpp"
+#include "unstack/pipeline/output.hpp"
+#include "unstack/pipeline/perception_stages.hpp"
+#include "unstack/pipeline/plan_stage.hpp"
+#include "unstack/pipeline/runner.hpp"
+#include "unstack/pipeline/stages.hpp"
+#include "unstack/synth/ground_truth.hpp"
+#include "unstack/synth/recording.hpp"
+
+namespace unstack::pipeline {
+namespace {
+
+struct PlanEvent {
+  std::uint64_t frame = 0;
+  std::vector<std::uint16_t> order;   // region ids
+  std::vector<int> order_gt;          // the same mapped to ground-truth object ids
+};
+
+// The ground-truth object under most of a region's pixels.
+int gt_label_of(const Segmentation& seg, const LabelImage& gt, std::uint16_t id) {
+  std::map<int, std::size_t> votes;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    if (seg.labels.data()[i] == id) ++votes[gt.data()[i]];
+  }
+  int best = 0;
+  std::size_t n = 0;
+  for (const auto& [l, c] : votes) {
+    if (l != 0 && c > n) best = l, n = c;
+  }
+  return best;
+}
+
+// A target present all along, not moved, with the most objects resting on it.
+int pick_target(const synth::SceneSequence& seq) {
+  std::vector<int> touched;
+  for (const auto& e : seq.events) touched.push_back(e.object);
+  int best = 0;
+  std::size_t most = 0;
+  const synth::Scene s0 = seq.at(0);
+  for (const auto& o : s0.objects) {
+    if (!o.present || o.structure != synth::StructureClass::kGraspable) continue;
+    if (std::find(touched.begin(), touched.end(), o.id) != touched.end()) continue;
+    const auto p = synth::support_plan(s0.active_links(), o.id);
+    if (best == 0 || p.dependents.size() > most) best = o.id, most = p.dependents.size();
+  }
+  return best;
+}
+
+struct RunOut {
+  RunResult result;
+  std::vector<PlanEvent> plans;
+};
+
+RunOut run_sequence(const synth::SynthRecording& rec, const std::vector<Frame>& frames, int target,
+                 RunnerKind kind) {
+  PipelineConfig cfg;
+  cfg.calibration = rec.info().calibration;
+  cfg.target = "label:" + std::to_string(target);
+  const Pipeline p = make_frame_pipeline(cfg);
+  testing::MemorySource src(rec.info(), frames);
+  RunOptions o;
+  o.runner = kind;
+  o.threads = 2;
+  RunOut run;
+  run.result = pipeline::run(
+      src, p,
+      [&](const FrameContext& ctx) {
+        if (!ctx.replanned()) return;
+        const auto& out = ctx.at<PlanOut>();
+        const auto& seg = *ctx.at<SceneSegmentation>().segmentation;
+        PlanEvent e;
+        e.frame = ctx.frame().sequence();
+        e.order = out.plan->order;
+        for (auto id : e.order) e.order_gt.push_back(gt_label_of(seg, *ctx.frame().labels(), id));
+        run.plans.push_back(e);
+      },
+      o);
+  return run;
+}
+
+class Replan : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
+  const std::uint64_t seed = GetParam();
+  synth::SynthRecording rec({seed, synth::SceneKind::kSequence, 120});
+  std::vector<Frame> frames;
+  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  const auto& seq = rec.sequence();
+  const int target = pick_target(seq);
+  ASSERT_NE(target, 0);
+
+  const RunOut seq_run = run_sequence(rec, frames, target, RunnerKind::kSequential);
+  if (seq_run.result.error) std::rethrow_exception(seq_run.result.error);
+  EXPECT_EQ(seq_run.result.frames, frames.size());
+  EXPECT_EQ(seq_run.result.dropped, 0u);
+  // The first plan and one per change (removal, addition, move); none for the hand.
+  ASSERT_EQ(seq_run.plans.size(), 4u);
+  EXPECT_EQ(seq_run.result.replans, 4u);
+  EXPECT_EQ(seq_run.plans[0].frame, 0u);
+  std::vector<int> changes;
+  for (const auto& e : seq.events) {
+    if (e.type == synth::SequenceEvent::Type::kRemove || e.type == synth::SequenceEvent::Type::kAdd ||
+        e.type == synth::SequenceEvent::Type::kMove) {
+      changes.push_back(e.frame);
+    }
+  }
+  std::sort(changes.begin(), changes.end());
+  for (std::size_t k = 1; k < seq_run.plans.size(); ++k) {
+    EXPECT_GE(static_cast<int>(seq_run.plans[k].frame), changes[k - 1]) << "re-plan " << k;
+  }
+  // Each plan's order against the ground truth's for the scene it was made on. Asserted: the plan
+  // never proposes to remove an object that does not rest on the target (directly or through
+  // others) and always ends with the target, in the ground truth's relative order; how much of the
+  // ground-truth order it finds (recall, exact match) depends on segmentation and the support
+  // model, and is printed here and measured by `unstack eval` (docs/EVAL.md).
+  std::size_t exact = 0;
+  for (const auto& e : seq_run.plans) {
+    const synth::Scene s = seq.at(static_cast<int>(e.frame));
+    const auto gt = synth::support_plan(s.active_links(), target);
+    ASSERT_FALSE(e.order_gt.empty());
+    EXPECT_EQ(e.order_gt.back(), target) << "frame " << e.frame;
+    std::size_t pos = 0;
+    for (int id : e.order_gt) {
+      const auto it = std::find(gt.removal_order.begin() + static_cast<long>(pos), gt.removal_order.end(), id);
+      EXPECT_NE(it, gt.removal_order.end())
+          << "seed " << seed << " frame " << e.frame << ": object " << id
+          << " is not above the target or out of order";
+      if (it != gt.removal_order.end()) pos = static_cast<std::size_t>(it - gt.removal_order.begin()) + 1;
+    }
+    exact += e.order_gt == gt.removal_order ? 1 : 0;
+    std::printf("seed %llu frame %llu: order %zu of %zu objects%s\n",
+                static_cast<unsigned long long>(seed), static_cast<unsigned long long>(e.frame),
+                e.order_gt.size(), gt.removal_order.size(),
+                e.order_gt == gt.removal_order ? " (exact)" : "");
+  }
+  RecordProperty("exact_orders", static_cast<int>(exact));
+  // Unchanged regions are not classified again: later plans hit the pair cache.
+  ASSERT_TRUE(seq_run.result.counters.count("cache_hits"));
+  EXPECT_GT(seq_run.result.counters.at("cache_hits"), 0u);
+
+  // The graph runner (2 threads, as fast as possible) makes the same plans on the same frames.
+  const RunOut graph_run = run_sequence(rec, frames, target, RunnerKind::kGraph);
+  if (graph_run.result.error) std::rethrow_exception(graph_run.result.error);
+  ASSERT_EQ(graph_run.plans.size(), seq_run.plans.size());
+  for (std::size_t k = 0; k < seq_run.plans.size(); ++k) {
+    EXPECT_EQ(graph_run.plans[k].frame, seq_run.plans[k].frame);
+    EXPECT_EQ(graph_run.plans[k].order, seq_run.plans[k].order);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Synth, Replan, ::testing::Values(3ull, 19ull));
+
+}  // namespace
+}  // namespace unstack::pipeline
