@@ -102,3 +102,28 @@ TEST(OrderDot, WritesTheTreeOfSupportOfFig3) {
 
 }  // namespace
 }  // namespace unstack::viz
+
+namespace unstack::viz {
+namespace {
+
+// Progress (src/cli/common.cpp): the bar with count, rate and time left when forced (it is drawn
+// on terminals only), one summary line with UNSTACK_PROGRESS=lines, nothing in a log otherwise.
+TEST(Progress, BarOnRequestSummaryLineOrQuiet) {
+  const auto bar = run_unstack("replay synth:1:sequence:4", 120);
+  ASSERT_EQ(bar.exit_code, 0) << bar.output;
+  EXPECT_EQ(bar.output.find("replay: 4 done"), std::string::npos) << "quiet in a log";
+  setenv("UNSTACK_PROGRESS", "bar", 1);
+  const auto forced = run_unstack("replay synth:1:sequence:4", 120);
+  setenv("UNSTACK_PROGRESS", "lines", 1);
+  const auto lines = run_unstack("replay synth:1:sequence:4", 120);
+  unsetenv("UNSTACK_PROGRESS");
+  EXPECT_NE(forced.output.find("\rreplay ["), std::string::npos) << forced.output;
+  EXPECT_NE(forced.output.find("/4 "), std::string::npos) << forced.output;
+  EXPECT_NE(forced.output.find("/s"), std::string::npos) << forced.output;
+  EXPECT_NE(forced.output.find(" left"), std::string::npos) << forced.output;
+  EXPECT_NE(lines.output.find("replay: 4 done in "), std::string::npos) << lines.output;
+  EXPECT_EQ(lines.output.find('\r'), std::string::npos) << lines.output;
+}
+
+}  // namespace
+}  // namespace unstack::viz
