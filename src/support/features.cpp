@@ -17,7 +17,8 @@ float cap(double v, double c = kDistanceCap) {
   return static_cast<float>(std::clamp(v, -c, c));
 }
 
-double box_distance(const Eigen::Vector3f& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+double box_distance(const Eigen::Vector3f& p, const Eigen::Vector3d& lo,
+                    const Eigen::Vector3d& hi) {
   double d2 = 0.0;
   for (int k = 0; k < 3; ++k) {
     const double v = p[k];
@@ -107,7 +108,9 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   const SceneRegion& B = scene.regions[bi];
   const std::size_t n = scene.size();
   PairFeatures f{};
-  auto set = [&f](PairFeature k, double v) { f[static_cast<std::size_t>(k)] = static_cast<float>(v); };
+  auto set = [&f](PairFeature k, double v) {
+    f[static_cast<std::size_t>(k)] = static_cast<float>(v);
+  };
   constexpr double kHeightCap = 3.0;
 
   const double tol = contact_tolerance(scene, ai, bi);
@@ -126,7 +129,8 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
   } else {
     // A degenerate footprint (a wall, a few points): whether its centroid lies over B.
     const Eigen::Vector2d c = A.centroid.head<2>();
-    set(PairFeature::kHorizontalSupportShare, poly::signed_distance(B.support_polygon, c) >= 0 ? 1.0 : 0.0);
+    set(PairFeature::kHorizontalSupportShare,
+        poly::signed_distance(B.support_polygon, c) >= 0 ? 1.0 : 0.0);
     set(PairFeature::kFootprintShare, poly::signed_distance(B.footprint, c) >= 0 ? 1.0 : 0.0);
   }
   const std::uint32_t ab_contact = scene.contact[ai * n + bi];
@@ -244,8 +248,9 @@ PairFeatures pair_features(const Scene& scene, RegionId ai, RegionId bi) {
 
   // Ours.
   set(PairFeature::kComOverBTop,
-      B.support_polygon.empty() ? -static_cast<double>(kDistanceCap)
-                                : cap(poly::signed_distance(B.support_polygon, A.centroid.head<2>())));
+      B.support_polygon.empty()
+          ? -static_cast<double>(kDistanceCap)
+          : cap(poly::signed_distance(B.support_polygon, A.centroid.head<2>())));
   const double ov = std::min(A.top, B.top) - std::max(A.bottom, B.bottom);
   set(PairFeature::kVerticalOverlap, std::clamp(ov / std::max(A.top - A.bottom, 1e-3), 0.0, 1.0));
   // Horizontal gap: exact for footprints whose boxes are within kFarPair, else the distance of

@@ -21,9 +21,7 @@ double soft_within(double excess, double softness) {
 }
 
 /// A plane that is not horizontal (a wall) rests on nothing and leans on nothing.
-bool is_vertical_plane(const SceneRegion& r) {
-  return r.is_plane() && r.side_share > r.up_share;
-}
+bool is_vertical_plane(const SceneRegion& r) { return r.is_plane() && r.side_share > r.up_share; }
 
 /// Footprint overlap of a over b's support polygon, as a share of the smaller of the two; for a
 /// degenerate footprint of a, whether its centroid lies over b.
@@ -158,8 +156,8 @@ const GeometricSupportModel::RegionInfo& GeometricSupportModel::info(RegionId a)
     for (const RegionId c : r.supporters) {
       const SceneRegion& C = scene_.region(c);
       tol = std::max(tol, contact_tolerance(scene_, a, c));
-      Polygon2 part = A.footprint.size() >= 3 ? poly::intersect(A.footprint, C.support_polygon)
-                                              : Polygon2{};
+      Polygon2 part =
+          A.footprint.size() >= 3 ? poly::intersect(A.footprint, C.support_polygon) : Polygon2{};
       if (part.empty()) part = C.support_polygon;  // degenerate: what C offers
       contact.insert(contact.end(), part.begin(), part.end());
     }

@@ -33,8 +33,8 @@ bool is_finite(const Point3f& p) {
 /// Quantile q in [0, 1] of `v` (reorders v).
 double quantile(std::vector<double>& v, double q) {
   if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(
-      std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1) + 0.5);
+  const auto k =
+      static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1) + 0.5);
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
 }
@@ -43,12 +43,18 @@ double quantile(std::vector<double>& v, double q) {
 
 std::string_view to_string(StructureClass c) noexcept {
   switch (c) {
-    case StructureClass::kUnknown: return "unknown";
-    case StructureClass::kFloor: return "floor";
-    case StructureClass::kWall: return "wall";
-    case StructureClass::kFurniture: return "furniture";
-    case StructureClass::kGraspable: return "graspable";
-    case StructureClass::kOther: return "other";
+    case StructureClass::kUnknown:
+      return "unknown";
+    case StructureClass::kFloor:
+      return "floor";
+    case StructureClass::kWall:
+      return "wall";
+    case StructureClass::kFurniture:
+      return "furniture";
+    case StructureClass::kGraspable:
+      return "graspable";
+    case StructureClass::kOther:
+      return "other";
   }
   return "unknown";
 }
@@ -68,9 +74,9 @@ const std::array<Eigen::Vector3d, kDopAxes>& dop_axes() noexcept {
 }
 
 std::optional<RegionId> Scene::index_of_label(std::uint16_t label) const noexcept {
-  const auto it = std::lower_bound(
-      regions.begin(), regions.end(), label,
-      [](const SceneRegion& r, std::uint16_t l) { return r.label < l; });
+  const auto it =
+      std::lower_bound(regions.begin(), regions.end(), label,
+                       [](const SceneRegion& r, std::uint16_t l) { return r.label < l; });
   if (it == regions.end() || it->label != label) return std::nullopt;
   return static_cast<RegionId>(it - regions.begin());
 }
@@ -86,7 +92,6 @@ std::vector<std::uint16_t> Scene::labels() const {
 // Polygons
 
 namespace poly {
-
 
 Polygon2 convex_hull(std::vector<Eigen::Vector2d> pts) {
   std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -203,8 +208,7 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
     throw std::invalid_argument("build_scene: the label image and the cloud differ in size");
   }
   const bool have_normals = !normals.empty();
-  if (have_normals &&
-      (normals.width() != labels.width() || normals.height() != labels.height())) {
+  if (have_normals && (normals.width() != labels.width() || normals.height() != labels.height())) {
     throw std::invalid_argument("build_scene: the normal image and the label image differ in size");
   }
   std::vector<RegionSpec> specs(specs_in.begin(), specs_in.end());
@@ -246,8 +250,8 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
   const Point3f* pts = cloud.data();
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(W) +
-                              static_cast<std::size_t>(x);
+      const std::size_t idx =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x);
       const std::uint32_t ri = index_of[lab[idx]];
       if (ri == 0) continue;
       auto& r = scene.regions[ri - 1];
@@ -366,7 +370,8 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
     r.top = std::max(r.bottom, quantile(heights, 1.0 - config.height_percentile));
 
     // Subsample.
-    const std::size_t step = (v.size() + config.max_points - 1) / std::max<std::size_t>(1, config.max_points);
+    const std::size_t step =
+        (v.size() + config.max_points - 1) / std::max<std::size_t>(1, config.max_points);
     r.points.reserve(config.max_points);
     r.normals.reserve(config.max_points);
     std::size_t up_n = 0, side_n = 0, known = 0;
@@ -422,8 +427,8 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
     r.top_footprint = poly::convex_hull(std::move(top));
     r.base = poly::convex_hull(std::move(base));
     r.footprint_area = poly::area(r.footprint);
-    r.support_polygon = poly::area(r.top_footprint) >= 0.5 * r.footprint_area ? r.top_footprint
-                                                                                : r.footprint;
+    r.support_polygon =
+        poly::area(r.top_footprint) >= 0.5 * r.footprint_area ? r.top_footprint : r.footprint;
   }
 
   // Boundaries and image adjacency.
@@ -436,8 +441,8 @@ Scene build_scene(const LabelImage& labels, const Cloud& cloud, const NormalImag
   const int dy[4] = {0, 0, 1, -1};
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      const std::size_t idx = static_cast<std::size_t>(y) * static_cast<std::size_t>(W) +
-                              static_cast<std::size_t>(x);
+      const std::size_t idx =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x);
       const std::uint32_t ri = index_of[lab[idx]];
       if (ri == 0) continue;
       bool boundary = false;
@@ -519,8 +524,8 @@ Scene build_scene_from_labels(const LabelImage& labels, const DepthStageResult& 
     }
     specs.push_back(s);
   }
-  return build_scene(labels, depth.cloud, depth.normals, depth.gravity, depth.gravity_source,
-                     specs, config);
+  return build_scene(labels, depth.cloud, depth.normals, depth.gravity, depth.gravity_source, specs,
+                     config);
 }
 
 }  // namespace unstack::support

@@ -8,11 +8,16 @@ namespace unstack::support {
 
 StructureClass structure_of(synth::StructureClass c) noexcept {
   switch (c) {
-    case synth::StructureClass::kFloor: return StructureClass::kFloor;
-    case synth::StructureClass::kWall: return StructureClass::kWall;
-    case synth::StructureClass::kFurniture: return StructureClass::kFurniture;
-    case synth::StructureClass::kGraspable: return StructureClass::kGraspable;
-    case synth::StructureClass::kOther: return StructureClass::kOther;
+    case synth::StructureClass::kFloor:
+      return StructureClass::kFloor;
+    case synth::StructureClass::kWall:
+      return StructureClass::kWall;
+    case synth::StructureClass::kFurniture:
+      return StructureClass::kFurniture;
+    case synth::StructureClass::kGraspable:
+      return StructureClass::kGraspable;
+    case synth::StructureClass::kOther:
+      return StructureClass::kOther;
   }
   return StructureClass::kUnknown;
 }
@@ -53,8 +58,7 @@ std::vector<SupportType> ground_truth_support(const synth::Scene& scene,
 }
 
 SynthSupportSample synth_support_sample(std::uint64_t seed, synth::SceneKind kind,
-                                        const Calibration& calibration,
-                                        const SceneConfig& config) {
+                                        const Calibration& calibration, const SceneConfig& config) {
   const synth::SynthRecording rec(synth::SynthSpec{seed, kind, 1}, calibration);
   SynthSupportSample s{seed, rec.sequence().at(0), rec.frame(0), {}, {}, {}};
   const DepthStage stage(calibration);

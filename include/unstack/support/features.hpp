@@ -18,33 +18,33 @@ namespace unstack::support {
 /// Index of each feature in PairFeatures.
 enum class PairFeature : std::size_t {
   // Silberman et al. 2012
-  kVerticalGap,              ///< A.bottom - B.top, m
-  kHorizontalSupportShare,   ///< area(A.footprint n B.support_polygon) / area(A.footprint), 0..1
-  kBordering,                ///< 1 when A and B touch in the image, else 0
-  kLogSizeRatio2d,           ///< ln(A.pixels / B.pixels)
-  kCentroidDistHorizontal,   ///< |A.centroid - B.centroid| in (x, y), m
-  kCentroidDistVertical,     ///< A.centroid.z - B.centroid.z, m (signed)
-  kHeightA,                  ///< A.bottom above the ground, m
-  kHeightB,                  ///< B.bottom above the ground, m
-  kFootprintShare,           ///< area(A.footprint n B.footprint) / area(A.footprint), 0..1
-  kAzimuthCos,               ///< cos of the azimuth of A - B (centroids) against the view, -1..1
-  kAzimuthSin,               ///< sin of it, -1..1
-  kUpShareB,                 ///< B.up_share, 0..1
-  kSideShareB,               ///< B.side_share, 0..1
+  kVerticalGap,             ///< A.bottom - B.top, m
+  kHorizontalSupportShare,  ///< area(A.footprint n B.support_polygon) / area(A.footprint), 0..1
+  kBordering,               ///< 1 when A and B touch in the image, else 0
+  kLogSizeRatio2d,          ///< ln(A.pixels / B.pixels)
+  kCentroidDistHorizontal,  ///< |A.centroid - B.centroid| in (x, y), m
+  kCentroidDistVertical,    ///< A.centroid.z - B.centroid.z, m (signed)
+  kHeightA,                 ///< A.bottom above the ground, m
+  kHeightB,                 ///< B.bottom above the ground, m
+  kFootprintShare,          ///< area(A.footprint n B.footprint) / area(A.footprint), 0..1
+  kAzimuthCos,              ///< cos of the azimuth of A - B (centroids) against the view, -1..1
+  kAzimuthSin,              ///< sin of it, -1..1
+  kUpShareB,                ///< B.up_share, 0..1
+  kSideShareB,              ///< B.side_share, 0..1
   // the paper's five
-  kProximity,                ///< centroid distance / (A.radius + B.radius)
-  kMinDistance,              ///< min 3D distance between the point samples, m
-  kBoundaryRatio,            ///< share of A's image boundary touching B, 0..1
-  kDepthBoundary,            ///< mean |z_B - z_A| along the shared boundary, m (0.5 if none)
-  kDepthBoundarySigned,      ///< mean z_B - z_A along it, m (> 0: B behind A; 0 if none)
-  kContainment,              ///< share of A's points inside B's 3D hull (26-DOP), 0..1
-  kRelativeStability,        ///< +1 B stable and A not, -1 the reverse, 0 otherwise
+  kProximity,            ///< centroid distance / (A.radius + B.radius)
+  kMinDistance,          ///< min 3D distance between the point samples, m
+  kBoundaryRatio,        ///< share of A's image boundary touching B, 0..1
+  kDepthBoundary,        ///< mean |z_B - z_A| along the shared boundary, m (0.5 if none)
+  kDepthBoundarySigned,  ///< mean z_B - z_A along it, m (> 0: B behind A; 0 if none)
+  kContainment,          ///< share of A's points inside B's 3D hull (26-DOP), 0..1
+  kRelativeStability,    ///< +1 B stable and A not, -1 the reverse, 0 otherwise
   // ours
-  kComOverBTop,              ///< signed distance of A's centroid (x, y) to B.support_polygon, m
-  kContactHeight,            ///< lowest relative height in A of A's points touching B, 0..1 (-1 none)
-  kVerticalOverlap,          ///< share of A's height range inside B's, 0..1
-  kHorizontalGap,            ///< distance between the footprints, m (0 when they overlap)
-  kBIsPlane,                 ///< 1 when B is a plane region, else 0
+  kComOverBTop,      ///< signed distance of A's centroid (x, y) to B.support_polygon, m
+  kContactHeight,    ///< lowest relative height in A of A's points touching B, 0..1 (-1 none)
+  kVerticalOverlap,  ///< share of A's height range inside B's, 0..1
+  kHorizontalGap,    ///< distance between the footprints, m (0 when they overlap)
+  kBIsPlane,         ///< 1 when B is a plane region, else 0
   kCount
 };
 

@@ -33,7 +33,14 @@ namespace unstack::support {
 
 /// The structure class of a region (DESIGN.md "The method"), when known. The values mirror
 /// synth::StructureClass plus kUnknown (what a segmentation gives before classification).
-enum class StructureClass : std::uint8_t { kUnknown, kFloor, kWall, kFurniture, kGraspable, kOther };
+enum class StructureClass : std::uint8_t {
+  kUnknown,
+  kFloor,
+  kWall,
+  kFurniture,
+  kGraspable,
+  kOther
+};
 
 /// "unknown", "floor", "wall", "furniture", "graspable", "other".
 [[nodiscard]] std::string_view to_string(StructureClass c) noexcept;
@@ -53,8 +60,8 @@ struct SceneRegion {
   RegionKind kind = RegionKind::kObject;
   StructureClass structure = StructureClass::kUnknown;
 
-  std::size_t pixels = 0;        ///< labelled pixels (with or without depth)
-  std::size_t valid_pixels = 0;  ///< ... with a 3D point
+  std::size_t pixels = 0;              ///< labelled pixels (with or without depth)
+  std::size_t valid_pixels = 0;        ///< ... with a 3D point
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< 2D pixel bounding box, inclusive
 
   /// A deterministic subsample of the region's 3D points (every k-th valid pixel in raster order),
@@ -104,7 +111,8 @@ struct GroundPlane {
   /// Height of C's origin (the camera) above the ground plane, metres.
   double camera_height = 0.0;
   /// Index of the plane region that defines it, or nullopt when no horizontal plane region
-  /// exists (then the ground is the lowest valid point of the scene, SceneConfig::height_percentile).
+  /// exists (then the ground is the lowest valid point of the scene,
+  /// SceneConfig::height_percentile).
   std::optional<RegionId> region;
 };
 
@@ -189,8 +197,7 @@ struct Scene {
 /// frame) is a region; `specs` gives kinds and structure classes for the labels it lists (others
 /// are kObject / kUnknown). Synthetic scenes: support/synth_scene.hpp does this with the classes
 /// from the scene model.
-[[nodiscard]] Scene build_scene_from_labels(const LabelImage& labels,
-                                            const DepthStageResult& depth,
+[[nodiscard]] Scene build_scene_from_labels(const LabelImage& labels, const DepthStageResult& depth,
                                             std::span<const RegionSpec> specs = {},
                                             const SceneConfig& config = {});
 

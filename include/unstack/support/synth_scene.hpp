@@ -39,10 +39,10 @@ namespace unstack::support {
 /// Everything needed to train or evaluate on one synthetic frame.
 struct SynthSupportSample {
   std::uint64_t seed = 0;
-  synth::Scene scene;           ///< the scene model (objects, links, camera pose)
-  Frame frame;                  ///< the rendered frame (raw disparity, RGB, labels, accel)
-  DepthStageResult depth;       ///< the depth stage's output for it
-  Scene regions;                ///< the ground-truth regions
+  synth::Scene scene;              ///< the scene model (objects, links, camera pose)
+  Frame frame;                     ///< the rendered frame (raw disparity, RGB, labels, accel)
+  DepthStageResult depth;          ///< the depth stage's output for it
+  Scene regions;                   ///< the ground-truth regions
   std::vector<SupportType> truth;  ///< ground_truth_support(scene, regions)
 };
 

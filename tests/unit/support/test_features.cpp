@@ -72,7 +72,7 @@ TEST_F(BoxOnBox, UpperOnLower) {
 
 TEST_F(BoxOnBox, ReversedPairIsNotSymmetric) {
   const PairFeatures f = pair_features(s, kLower, kUpper);
-  EXPECT_NEAR(get(f, F::kVerticalGap), -0.16, kPixel);  // lower bottom 0 - upper top 0.16
+  EXPECT_NEAR(get(f, F::kVerticalGap), -0.16, kPixel);          // lower bottom 0 - upper top 0.16
   EXPECT_NEAR(get(f, F::kHorizontalSupportShare), 0.25, 0.05);  // 10x10 over 20x20
   EXPECT_NEAR(get(f, F::kHeightA), 0.0, kPixel);
   EXPECT_NEAR(get(f, F::kHeightB), 0.1, kPixel);

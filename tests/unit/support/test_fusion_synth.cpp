@@ -39,8 +39,10 @@ synth::SceneKind kind_of(std::uint64_t seed) {
 FusionConfig fusion_config(FusionConfig::Rule rule) {
   FusionConfig c;
   c.rule = rule;
-  if (const char* e = std::getenv("UNSTACK_FUSION_WG")) c.geometric_weight = std::strtod(e, nullptr);
-  if (const char* e = std::getenv("UNSTACK_FUSION_FLOOR")) c.geometric_floor = std::strtod(e, nullptr);
+  if (const char* e = std::getenv("UNSTACK_FUSION_WG"))
+    c.geometric_weight = std::strtod(e, nullptr);
+  if (const char* e = std::getenv("UNSTACK_FUSION_FLOOR"))
+    c.geometric_floor = std::strtod(e, nullptr);
   return c;
 }
 

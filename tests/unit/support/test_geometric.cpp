@@ -88,7 +88,7 @@ TEST(SupportGeometric, LeaningSlabIsSupportedFromTheSide) {
   ASSERT_EQ(s.size(), 3U);
   GeometricSupportModel m(s);
   EXPECT_EQ(m.classify(2, 1).type, SupportType::kSide);
-  EXPECT_EQ(m.classify(1, 2).type, SupportType::kNone);  // the box does not lean on the slab
+  EXPECT_EQ(m.classify(1, 2).type, SupportType::kNone);   // the box does not lean on the slab
   EXPECT_EQ(m.classify(2, 0).type, SupportType::kBelow);  // it stands on the table
   EXPECT_EQ(m.classify(1, 0).type, SupportType::kBelow);
   EXPECT_NEAR(m.tilt_deg(2), 18.4, 0.5);

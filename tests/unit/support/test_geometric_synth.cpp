@@ -21,7 +21,8 @@ struct Confusion {
   std::array<std::array<std::size_t, 4>, 4> m{};  // [truth][predicted]
   [[nodiscard]] std::size_t total() const {
     std::size_t t = 0;
-    for (const auto& r : m) for (const auto v : r) t += v;
+    for (const auto& r : m)
+      for (const auto v : r) t += v;
     return t;
   }
   [[nodiscard]] double accuracy() const {
@@ -87,9 +88,10 @@ Confusion evaluate(synth::Split split, std::size_t skip, std::size_t scenes) {
 }
 
 void print(const char* name, const Confusion& c) {
-  std::printf("geometric model, %s split: %zu ordered pairs, accuracy %.4f, accuracy on supported "
-              "pairs %.4f\n",
-              name, c.total(), c.accuracy(), c.support_accuracy());
+  std::printf(
+      "geometric model, %s split: %zu ordered pairs, accuracy %.4f, accuracy on supported "
+      "pairs %.4f\n",
+      name, c.total(), c.accuracy(), c.support_accuracy());
   const char* names[4] = {"below", "side", "contain", "none"};
   std::printf("  truth \\ predicted   below    side contain    none   recall\n");
   for (std::size_t k = 0; k < 4; ++k) {

@@ -50,8 +50,8 @@ class ToyWorld {
     Eigen::Vector3d gravity_C;
     Eigen::Matrix3d R_WC;  ///< camera to world rotation
   };
-  [[nodiscard]] View render(Eigen::Vector3d eye = {0, -0.9, 1.0},
-                            Eigen::Vector3d at = {0, 0, 0.05}, double scale = 1) const {
+  [[nodiscard]] View render(Eigen::Vector3d eye = {0, -0.9, 1.0}, Eigen::Vector3d at = {0, 0, 0.05},
+                            double scale = 1) const {
     const int W = static_cast<int>(240 * scale + 0.5), H = static_cast<int>(180 * scale + 0.5);
     const double f = 220.0 * scale, cx = (W - 1) / 2.0, cy = (H - 1) / 2.0;
     const Eigen::Vector3d zc = (at - eye).normalized();
@@ -93,8 +93,7 @@ class ToyWorld {
       }
     }
     View out{LabelImage(W, H, std::move(lab)), Cloud(W, H, std::move(pts)),
-             NormalImage(W, H, std::move(nrm)), R_WC.transpose() * Eigen::Vector3d(0, 0, -1),
-             R_WC};
+             NormalImage(W, H, std::move(nrm)), R_WC.transpose() * Eigen::Vector3d(0, 0, -1), R_WC};
     return out;
   }
 
@@ -127,7 +126,8 @@ class ToyWorld {
       n = (o + t * d - s.lo).normalized();
       return t;
     }
-    double t0 = -std::numeric_limits<double>::infinity(), t1 = std::numeric_limits<double>::infinity();
+    double t0 = -std::numeric_limits<double>::infinity(),
+           t1 = std::numeric_limits<double>::infinity();
     int axis = -1;
     double sign = 0;
     for (int k = 0; k < 3; ++k) {

@@ -28,7 +28,7 @@ TEST(SupportSynthScene, RecordedBelowRelationsHaveContactGeometry) {
         if (a == b || s.truth[a * n + b] != SupportType::kBelow) continue;
         const auto& rb = s.regions.region(b);
         if (ra.valid_pixels < 300 || rb.valid_pixels < 300) continue;  // barely visible
-        if (ra.structure != StructureClass::kGraspable) continue;        // the table on the floor
+        if (ra.structure != StructureClass::kGraspable) continue;      // the table on the floor
         const PairFeatures f = pair_features(s.regions, a, b);
         ++checked;
         if (std::abs(feature(f, PairFeature::kVerticalGap)) < 0.03) ++gap_ok;
