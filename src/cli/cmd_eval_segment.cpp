@@ -24,7 +24,7 @@ struct EvalOptions {
   std::vector<std::size_t> frames;
   bool pcl = true;
   std::string json;
-  std::string filter = "joint-bilateral";
+  std::string filter = to_string(DepthStageConfig{}.filter);
   std::vector<std::string> set;  ///< NAME=VALUE overrides of SegmenterConfig
 };
 
@@ -45,13 +45,22 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},
                                       {"plane_angle_deg", &c.plane_angle_deg},
-                                      {"sigma_colour", &c.depth.sigma_colour}};
+                                      {"sigma_colour", &c.depth.sigma_colour},
+                                      {"dt_sigma_space", &c.depth.dt_sigma_space},
+                                      {"dt_sigma_colour", &c.depth.dt_sigma_colour},
+                                      {"min_support", &c.depth.min_support},
+                                      {"spread_abs", &c.depth.spread_abs},
+                                      {"spread_rel", &c.depth.spread_rel}};
   if (auto it = d.find(k); it != d.end()) {
     *it->second = v;
   } else if (k == "crease_baseline") {
     c.crease_baseline = static_cast<int>(v);
   } else if (k == "radius") {
     c.depth.radius = static_cast<int>(v);
+  } else if (k == "dt_iterations") {
+    c.depth.dt_iterations = static_cast<int>(v);
+  } else if (k == "fill_radius") {
+    c.depth.fill_radius = static_cast<int>(v);
   } else if (k == "normal_radius") {
     c.depth.normal_radius = static_cast<int>(v);
   } else if (k == "min_region_pixels") {
@@ -183,7 +192,7 @@ const bool eval_segment_registered = register_command(
        app.add_flag("--pcl,!--no-pcl", o->pcl, "Also run PCL's pipelines (default on)");
        app.add_option("--json", o->json, "Write the figures as JSON to this file");
        app.add_option("--depth-filter", o->filter,
-                      "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+                      "Depth stage filter: none, box, joint-bilateral, guided, fgs, domain-transform (default)");
        app.add_option("--set", o->set, "NAME=VALUE segmenter parameter override (repeatable)");
        return [o] { return run_eval(*o); };
      }});

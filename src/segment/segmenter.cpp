@@ -124,6 +124,11 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
   return out;
 }
 
+namespace {
+Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
+                          std::size_t frame_valid_pixels);
+}  // namespace
+
 Segmenter::Segmenter(const Calibration& calibration, SegmenterConfig config)
     : calib_(calibration), config_(config), depth_(calibration, config.depth) {}
 
@@ -133,7 +138,15 @@ Segmentation Segmenter::segment(const Frame& frame) const {
 }
 
 Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb*/) const {
-  const SegmenterConfig& c = config_;
+  return segment_core(config_, d, 0);
+}
+
+namespace {
+
+/// The segmentation of one depth stage result. `frame_valid_pixels` (when nonzero) is the valid
+/// pixel count of the whole frame when `d` is a crop of it, for the plane_share test.
+Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
+                          std::size_t frame_valid_pixels) {
   const int w = d.cloud.width(), h = d.cloud.height();
   const std::size_t n = d.cloud.size();
   const Point3f* P = d.cloud.data();
@@ -155,7 +168,11 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
   // 1. The dominant plane: pixels on it (distance and normal) in large connected pieces.
   std::vector<std::uint8_t> on_plane(n, 0);
   std::optional<PlaneFit> plane;
-  if (N) plane = dominant_plane(d.cloud, d.normals);
+  if (d.plane) {
+    plane = d.plane;
+  } else if (N) {
+    plane = dominant_plane(d.cloud, d.normals);
+  }
   if (plane) {
     const double cos_max = std::cos(c.plane_angle_deg * kPi / 180.0);
     const Eigen::Vector3d pn = plane->normal;
@@ -369,6 +386,7 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
   // 5. Groups to regions: size, plane classification, small groups dropped.
   std::size_t valid_pixels = 0;
   for (std::size_t i = 0; i < n; ++i) valid_pixels += usable[i];
+  if (frame_valid_pixels > 0) valid_pixels = frame_valid_pixels;
   std::vector<PatchStats> gstats(np);
   std::vector<std::uint8_t> gplane(np, 0);
   for (std::uint32_t p = 0; p < np; ++p) {
@@ -531,16 +549,24 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb
   }
   seg.gravity = d.gravity;
   seg.gravity_source = d.gravity_source;
+  seg.depth = d.depth;
   return seg;
 }
+
+}  // namespace
 
 }  // namespace unstack
 
 namespace unstack {
 
-Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentation& previous,
-                                            const MaskImage& changed) const {
-  Segmentation fresh = segment(frame);
+namespace {
+
+/// The whole frame segmented again; regions of `previous` that no changed pixel touches keep
+/// their pixels and ids, new regions take the id of a touched previous region with IoU >= 0.5 or
+/// fresh ids.
+Segmentation incremental_full(const Segmentation& fresh_in, const Cloud& cloud,
+                              const Segmentation& previous, const MaskImage& changed) {
+  Segmentation fresh = fresh_in;
   const int w = fresh.labels.width(), h = fresh.labels.height();
   if (previous.labels.width() != w || previous.labels.height() != h || changed.width() != w ||
       changed.height() != h) {
@@ -612,7 +638,6 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   }
   Segmentation seg;
   seg.labels = LabelImage(w, h, std::move(out));
-  const Cloud cloud = depth_to_cloud(depth_.process(frame).depth, calib_.rgb);
   seg.regions = describe_regions(seg.labels, cloud);
   for (Region& r : seg.regions) {
     r.kind = kind[r.id];
@@ -620,6 +645,270 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   }
   seg.gravity = fresh.gravity;
   seg.gravity_source = fresh.gravity_source;
+  seg.depth = fresh.depth;
+  return seg;
+}
+
+}  // namespace
+
+Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentation& previous,
+                                            const MaskImage& changed) const {
+  const int w = previous.labels.width(), h = previous.labels.height();
+  const bool same_grid = !previous.labels.empty() && changed.width() == w &&
+                         changed.height() == h && previous.depth.width() == w &&
+                         previous.depth.height() == h;
+  // The change's bounding box.
+  int bx0 = w, by0 = h, bx1 = -1, by1 = -1;
+  if (same_grid) {
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* row = changed.row(y);
+      const auto* hit = std::find_if(row, row + w, [](std::uint8_t v) { return v != 0; });
+      if (hit == row + w) continue;
+      int last = w - 1;
+      while (row[last] == 0) --last;
+      bx0 = std::min(bx0, static_cast<int>(hit - row));
+      bx1 = std::max(bx1, last);
+      by0 = std::min(by0, y);
+      by1 = y;
+    }
+    if (bx1 < 0) return previous;  // nothing changed: the previous segmentation stands
+  }
+  const auto depth = registered_depth(frame, calib_);
+  if (!depth) {
+    throw InputError(frame.origin().file, "frame has no depth",
+                     static_cast<std::int64_t>(frame.origin().index));
+  }
+  const RgbImage rgb = frame.rgb() ? *frame.rgb() : RgbImage{};
+  const SegmenterConfig& c = config_;
+  // Pasted window (the change plus margin) and the crop seen by the segmenter (plus context).
+  const int m = std::max(0, c.incremental_margin), ctx = std::max(0, c.incremental_context);
+  const int px0 = std::max(0, bx0 - m), py0 = std::max(0, by0 - m);
+  const int px1 = std::min(w - 1, bx1 + m), py1 = std::min(h - 1, by1 + m);
+  const int cx0 = std::max(0, px0 - ctx), cy0 = std::max(0, py0 - ctx);
+  const int cx1 = std::min(w - 1, px1 + ctx), cy1 = std::min(h - 1, py1 + ctx);
+  const int cw = cx1 - cx0 + 1, chh = cy1 - cy0 + 1;
+  const bool small = same_grid && depth->width() == w && depth->height() == h &&
+                     (rgb.empty() || (rgb.width() == w && rgb.height() == h)) &&
+                     static_cast<double>(cw) * chh <=
+                         c.incremental_max_share * static_cast<double>(w) * h;
+  if (!small) {
+    const DepthStageResult d = depth_.process(*depth, rgb, frame.accel());
+    const Segmentation fresh = segment(d, rgb);
+    if (!same_grid || fresh.labels.width() != w || fresh.labels.height() != h) return fresh;
+    return incremental_full(fresh, d.cloud, previous, changed);
+  }
+
+  // 1. Depth stage and segmentation of the crop, with the previous frame's table plane and
+  //    gravity (a crop sees too little to find them reliably).
+  const auto W = static_cast<std::size_t>(w);
+  const auto CW = static_cast<std::size_t>(cw);
+  std::vector<float> dcrop(CW * static_cast<std::size_t>(chh));
+  std::vector<Rgb8> rcrop(rgb.empty() ? 0 : dcrop.size());
+  for (int y = 0; y < chh; ++y) {
+    const float* src = depth->row(cy0 + y) + cx0;
+    std::copy(src, src + cw, dcrop.begin() + static_cast<std::ptrdiff_t>(y * cw));
+    if (!rgb.empty()) {
+      const Rgb8* rs = rgb.row(cy0 + y) + cx0;
+      std::copy(rs, rs + cw, rcrop.begin() + static_cast<std::ptrdiff_t>(y * cw));
+    }
+  }
+  const RgbImage rgb_crop = rgb.empty() ? RgbImage{} : RgbImage(cw, chh, std::move(rcrop));
+  DepthStageResult d = depth_.process_crop(DepthImage(cw, chh, std::move(dcrop)), rgb_crop, cx0, cy0);
+  const Region* table = nullptr;
+  std::size_t frame_valid = 0;
+  for (const Region& r : previous.regions) {
+    frame_valid += r.pixels;
+    if (r.kind == RegionKind::kPlane && (!table || r.pixels > table->pixels)) table = &r;
+  }
+  if (table && table->normal.squaredNorm() > 0.5) {
+    PlaneFit fit;
+    fit.normal = table->normal;
+    fit.offset = -table->normal.dot(table->centroid);
+    d.plane = fit;
+  } else if (!d.normals.empty()) {
+    d.plane = dominant_plane(d.cloud, d.normals);
+  }
+  d.gravity = previous.gravity;
+  d.gravity_source = previous.gravity_source;
+  const Segmentation sc = segment_core(c, d, frame_valid);
+
+  // 2. Ids: a crop region takes the id of the previous region covering most of its unchanged
+  //    pixels (over the whole crop), when enough of it is unchanged; else a fresh id.
+  const std::uint16_t* prev = previous.labels.data();
+  const std::uint8_t* ch = changed.data();
+  std::uint16_t max_id = 0;
+  for (const Region& r : previous.regions) max_id = std::max(max_id, r.id);
+  const std::size_t nc = sc.regions.empty() ? 1 : sc.regions.back().id + 1u;
+  std::vector<std::size_t> total(nc, 0), unchanged(nc, 0);
+  std::unordered_map<std::uint32_t, std::size_t> overlap;  // crop id << 16 | previous id
+  std::unordered_map<std::uint32_t, std::size_t> inter;    // the same over all pixels
+  std::vector<std::size_t> prev_area(65536, 0);             // previous pixels in the crop
+  for (int y = 0; y < chh; ++y) {
+    const std::uint16_t* lr = sc.labels.row(y);
+    const std::size_t o = static_cast<std::size_t>(cy0 + y) * W + static_cast<std::size_t>(cx0);
+    for (int x = 0; x < cw; ++x) {
+      const std::uint16_t l = lr[x];
+      ++prev_area[prev[o + static_cast<std::size_t>(x)]];
+      if (!l) continue;
+      ++total[l];
+      const std::size_t i = o + static_cast<std::size_t>(x);
+      if (prev[i]) ++inter[(std::uint32_t{l} << 16) | prev[i]];
+      if (ch[i]) continue;
+      ++unchanged[l];
+      if (prev[i]) ++overlap[(std::uint32_t{l} << 16) | prev[i]];
+    }
+  }
+  std::vector<std::uint16_t> best(nc, 0);
+  std::vector<std::size_t> best_count(nc, 0);
+  for (const auto& [key, k] : overlap) {
+    const auto l = static_cast<std::uint16_t>(key >> 16);
+    if (k > best_count[l]) {
+      best_count[l] = k;
+      best[l] = static_cast<std::uint16_t>(key & 0xffffu);
+    }
+  }
+  std::vector<RegionKind> kind(65536, RegionKind::kObject);
+  std::vector<Eigen::Vector3d> normal(65536, Eigen::Vector3d::Zero());
+  for (const Region& r : previous.regions) {
+    kind[r.id] = r.kind;
+    normal[r.id] = r.normal;
+  }
+  // A crop region that continues no unchanged region may still be a changed region seen again
+  // (IoU >= 0.5 with it inside the crop): it keeps that id.
+  std::vector<std::uint16_t> again(nc, 0);
+  {
+    std::vector<std::pair<double, std::uint32_t>> matches;
+    for (const auto& [key, k] : inter) {
+      const auto l = static_cast<std::uint16_t>(key >> 16);
+      const auto p = static_cast<std::uint16_t>(key & 0xffffu);
+      const double iou =
+          static_cast<double>(k) / static_cast<double>(total[l] + prev_area[p] - k);
+      if (iou >= 0.5) matches.emplace_back(iou, key);
+    }
+    std::sort(matches.rbegin(), matches.rend());
+    std::vector<std::uint8_t> used(65536, 0);
+    for (const auto& [iou, key] : matches) {
+      const auto l = static_cast<std::uint16_t>(key >> 16);
+      const auto p = static_cast<std::uint16_t>(key & 0xffffu);
+      if (again[l] || used[p]) continue;
+      again[l] = p;
+      used[p] = 1;
+    }
+  }
+  std::vector<std::uint16_t> remap(nc, 0);
+  for (const Region& r : sc.regions) {
+    const std::uint16_t l = r.id;
+    const std::uint16_t p = best[l];
+    // A crop plane continuing a previous plane needs half of its unchanged pixels on it; an
+    // object continuing an unchanged object needs at least 30 % of its pixels unchanged, and a
+    // crop object may continue a previous plane only when mostly unchanged (a wall seen whole
+    // in the frame but cut by the window).
+    const double share_unchanged =
+        total[l] ? static_cast<double>(unchanged[l]) / static_cast<double>(total[l]) : 0.0;
+    const bool dominated = p != 0 && 2 * best_count[l] >= unchanged[l];
+    const bool crop_plane = r.kind == RegionKind::kPlane;
+    const bool prev_plane = kind[p] == RegionKind::kPlane;
+    bool keep = false;
+    if (dominated) {
+      if (crop_plane) {
+        keep = prev_plane || share_unchanged >= 0.5;
+      } else {
+        keep = prev_plane ? share_unchanged >= 0.5 : share_unchanged >= 0.3;
+      }
+    }
+    if (keep) {
+      remap[l] = p;
+    } else if (again[l]) {
+      remap[l] = again[l];
+    } else if (max_id < 65535) {
+      remap[l] = ++max_id;
+      kind[remap[l]] = r.kind;
+      normal[remap[l]] = r.normal;
+    }
+  }
+
+  // 3. Paste the window into the previous labels and depth.
+  std::vector<std::uint16_t> out(previous.labels.data(), previous.labels.data() + previous.labels.size());
+  std::vector<float> dout(previous.depth.data(), previous.depth.data() + previous.depth.size());
+  // Previous regions that no changed pixel touches keep their pixels exactly.
+  std::vector<std::uint8_t> touched(65536, 0);
+  for (int y = by0; y <= by1; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * W;
+    for (int x = bx0; x <= bx1; ++x) {
+      const std::size_t i = o + static_cast<std::size_t>(x);
+      if (ch[i]) touched[prev[i]] = 1;
+    }
+  }
+  touched[0] = 1;
+  std::vector<std::uint8_t> affected(65536, 0);
+  for (int y = py0; y <= py1; ++y) {
+    const std::uint16_t* lr = sc.labels.row(y - cy0) + (px0 - cx0);
+    const float* dr = d.depth.row(y - cy0) + (px0 - cx0);
+    const std::size_t o = static_cast<std::size_t>(y) * W;
+    for (int x = px0; x <= px1; ++x) {
+      const std::size_t i = o + static_cast<std::size_t>(x);
+      if (!touched[out[i]]) continue;
+      affected[out[i]] = 1;
+      const std::uint16_t l = lr[x - px0];
+      out[i] = l ? remap[l] : std::uint16_t{0};
+      affected[out[i]] = 1;
+      dout[i] = dr[x - px0];
+    }
+  }
+  affected[0] = 0;
+
+  // 4. Region statistics: unaffected regions are copied, affected ones recomputed over the
+  //    union of their previous boxes and the window.
+  int ux0 = px0, uy0 = py0, ux1 = px1, uy1 = py1;
+  for (const Region& r : previous.regions) {
+    if (!affected[r.id]) continue;
+    ux0 = std::min(ux0, r.x0);
+    uy0 = std::min(uy0, r.y0);
+    ux1 = std::max(ux1, r.x1);
+    uy1 = std::max(uy1, r.y1);
+  }
+  Segmentation seg;
+  seg.labels = LabelImage(w, h, std::move(out));
+  seg.depth = DepthImage(w, h, std::move(dout));
+  {
+    std::vector<std::uint16_t> sub;
+    std::vector<float> subd;
+    const int sw = ux1 - ux0 + 1, sh = uy1 - uy0 + 1;
+    sub.reserve(static_cast<std::size_t>(sw) * static_cast<std::size_t>(sh));
+    subd.reserve(sub.capacity());
+    for (int y = uy0; y <= uy1; ++y) {
+      const std::uint16_t* lr = seg.labels.row(y) + ux0;
+      const float* dr = seg.depth.row(y) + ux0;
+      for (int x = 0; x < sw; ++x) {
+        const bool a = affected[lr[x]] != 0;
+        sub.push_back(a ? lr[x] : std::uint16_t{0});
+        subd.push_back(a ? dr[x] : 0.0f);
+      }
+    }
+    Intrinsics k = calib_.rgb;
+    k.cx -= ux0;
+    k.cy -= uy0;
+    k.width = sw;
+    k.height = sh;
+    std::vector<Region> fresh =
+        describe_regions(LabelImage(sw, sh, std::move(sub)), depth_to_cloud(DepthImage(sw, sh, std::move(subd)), k));
+    for (Region& r : fresh) {
+      r.x0 += ux0;
+      r.x1 += ux0;
+      r.y0 += uy0;
+      r.y1 += uy0;
+      r.kind = kind[r.id];
+      r.normal = normal[r.id];
+    }
+    for (const Region& r : previous.regions) {
+      if (!affected[r.id]) fresh.push_back(r);
+    }
+    std::sort(fresh.begin(), fresh.end(),
+              [](const Region& a, const Region& b) { return a.id < b.id; });
+    seg.regions = std::move(fresh);
+  }
+  seg.gravity = previous.gravity;
+  seg.gravity_source = previous.gravity_source;
   return seg;
 }
 

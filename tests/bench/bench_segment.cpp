@@ -54,6 +54,8 @@ BENCHMARK_CAPTURE(BM_DepthFilter, guided, DepthFilter::kGuided)->Unit(benchmark:
 BENCHMARK_CAPTURE(BM_DepthFilter, fgs, DepthFilter::kFastGlobalSmoother)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DepthFilter, box, DepthFilter::kBox)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DepthFilter, domain_transform, DepthFilter::kDomainTransform)
+    ->Unit(benchmark::kMillisecond);
 
 /// The whole depth stage as the segmenter runs it: filter, cloud, normals, gravity.
 void BM_DepthStage(benchmark::State& state) {
@@ -86,6 +88,39 @@ void BM_SegmentFull(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(*data().frame));
 }
 BENCHMARK(BM_SegmentFull)->Unit(benchmark::kMillisecond);
+
+/// Incremental segmentation of learn20 after a change over one ground-truth object (its pixels
+/// dilated by 4), and of an unchanged frame (empty change mask).
+void BM_SegmentIncremental(benchmark::State& state, bool one_object) {
+  if (!have(state)) return;
+  const Segmenter seg(data().calib);
+  const Frame& f = *data().frame;
+  const Segmentation first = seg.segment(f);
+  const int w = first.labels.width(), h = first.labels.height();
+  std::vector<std::uint8_t> mask(first.labels.size(), 0);
+  if (one_object && f.labels()) {
+    const LabelImage& gt = *f.labels();
+    // The first object label (OSD: label / 10 >= 2), dilated by 4 pixels.
+    std::uint16_t target = 0;
+    for (std::size_t i = 0; i < gt.size() && !target; ++i) {
+      if (gt.data()[i] / 10 >= 2) target = gt.data()[i];
+    }
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (gt.at(x, y) != target) continue;
+        for (int yy = std::max(0, y - 4); yy <= std::min(h - 1, y + 4); ++yy) {
+          for (int xx = std::max(0, x - 4); xx <= std::min(w - 1, x + 4); ++xx) {
+            mask[static_cast<std::size_t>(yy * w + xx)] = 1;
+          }
+        }
+      }
+    }
+  }
+  const MaskImage changed(w, h, std::move(mask));
+  for (auto _ : state) benchmark::DoNotOptimize(seg.segment_incremental(f, first, changed));
+}
+BENCHMARK_CAPTURE(BM_SegmentIncremental, one_object, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentIncremental, unchanged, false)->Unit(benchmark::kMillisecond);
 
 void BM_PclPlanesOcc(benchmark::State& state) {
   if (!have(state)) return;

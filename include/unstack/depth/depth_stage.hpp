@@ -31,19 +31,25 @@ enum class DepthFilter : std::uint8_t {
   kJointBilateral,      ///< ximgproc::jointBilateralFilter guided by RGB
   kGuided,              ///< ximgproc::guidedFilter guided by RGB
   kFastGlobalSmoother,  ///< ximgproc::fastGlobalSmootherFilter guided by RGB
+  kDomainTransform,     ///< own domain-transform recursive filter guided by RGB (real-time)
 };
 
 [[nodiscard]] std::string to_string(DepthFilter filter);
-/// Parses "none", "box", "joint-bilateral", "guided", "fgs"; throws std::invalid_argument.
+/// Parses "none", "box", "joint-bilateral", "guided", "fgs", "domain-transform"; throws std::invalid_argument.
 [[nodiscard]] DepthFilter parse_depth_filter(const std::string& name);
 
 struct DepthStageConfig {
-  DepthFilter filter = DepthFilter::kJointBilateral;
+  DepthFilter filter = DepthFilter::kDomainTransform;
   int radius = 2;  ///< filter window radius, pixels
   /// Holes the guided window cannot reach (support below min_support) are filled from an
   /// unguided box over this radius, under the same spread test (over this window).
   int fill_radius = 8;
-  double sigma_colour = 12.0;  ///< RGB range sigma (0..255 units) for the guided filters
+  double sigma_colour = 12.0;  ///< RGB range sigma (0..255 units) for the OpenCV guided filters
+  /// Domain transform: spatial sigma (pixels), range sigma (L1 RGB difference, 0..765 units) and
+  /// number of horizontal + vertical iterations.
+  double dt_sigma_space = 2.0;
+  double dt_sigma_colour = 30.0;
+  int dt_iterations = 2;
   /// A hole is filled only when the valid depths around it (window radius) span less than
   /// spread_abs + spread_rel * z^2 metres: a hole between two surfaces at different depths (an
   /// object boundary, an IR shadow) stays a hole.
@@ -60,6 +66,13 @@ struct DepthStageConfig {
   bool estimate_gravity = true;
 };
 
+/// A plane n . p + offset = 0 in the RGB camera frame, n unit and facing the camera.
+struct PlaneFit {
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  double offset = 0;        ///< metres
+  std::size_t inliers = 0;  ///< sampled points (every 4th pixel in x and y) within tolerance
+};
+
 struct DepthStageResult {
   DepthImage depth;     ///< filled and smoothed, metres, RGB grid, 0 = none
   MaskImage filled;     ///< pixels filled by this stage
@@ -68,6 +81,8 @@ struct DepthStageResult {
   /// Unit gravity direction in the RGB camera frame, when known.
   std::optional<Eigen::Vector3d> gravity;
   std::string gravity_source;  ///< "accelerometer", "dominant-plane" or "" (unknown)
+  /// The dominant plane (dominant_plane()) when normals were computed and one was found.
+  std::optional<PlaneFit> plane;
 };
 
 /// Kinect v1 axial noise (Nguyen et al. 2012): sigma_z = 0.0012 + 0.0019 (z - 0.4)^2, metres.
@@ -87,6 +102,11 @@ class DepthStage {
   /// The same on depth already on the RGB grid; `rgb` may be empty; `accel` optional.
   [[nodiscard]] DepthStageResult process(const DepthImage& depth_on_rgb_grid, const RgbImage& rgb,
                                          const std::optional<AccelSample>& accel = {}) const;
+  /// The depth stage on a crop: `depth`/`rgb` hold the pixels [x0, x0 + width) x [y0, y0 +
+  /// height) of the full RGB grid (the intrinsics are shifted accordingly). Filter, cloud and
+  /// normals only: no gravity, no dominant plane (the caller of a crop knows them).
+  [[nodiscard]] DepthStageResult process_crop(const DepthImage& depth_crop, const RgbImage& rgb_crop,
+                                              int x0, int y0) const;
   /// Hole filling and smoothing only (no normals, no gravity).
   [[nodiscard]] DepthImage filter(const DepthImage& depth_on_rgb_grid, const RgbImage& rgb,
                                   MaskImage* filled = nullptr) const;
@@ -102,13 +122,6 @@ class DepthStage {
 /// Organised normals from an organised cloud by central differences over +-radius pixels, falling
 /// back to one-sided differences at depth discontinuities (jump > 4 sigma_z + 1 cm).
 [[nodiscard]] NormalImage compute_normals(const Cloud& cloud, int radius);
-
-/// A plane n . p + offset = 0 in the RGB camera frame, n unit and facing the camera.
-struct PlaneFit {
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-  double offset = 0;        ///< metres
-  std::size_t inliers = 0;  ///< sampled points (every 4th pixel in x and y) within tolerance
-};
 
 /// The dominant plane: the largest set of points sharing one normal (within 15 degrees) and one
 /// offset (within 1.5 cm + 3 sigma_z), found by a fixed-seed sample of candidate pixels and refined

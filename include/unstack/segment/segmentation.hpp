@@ -40,6 +40,9 @@ struct Segmentation {
   std::vector<Region> regions;             ///< sorted by id
   std::optional<Eigen::Vector3d> gravity;  ///< unit, camera frame, from the depth stage
   std::string gravity_source;
+  /// The filled depth the labels were computed on (metres, RGB grid; empty when unknown). The
+  /// incremental call reuses it outside the changed area.
+  DepthImage depth;
   /// The region with this id, or nullptr.
   [[nodiscard]] const Region* find(std::uint16_t id) const;
 };
@@ -80,6 +83,12 @@ struct SegmenterConfig {
   double enclosed_share = 0.45;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
+  /// Incremental segmentation: the re-segmented window is the change's bounding box grown by
+  /// incremental_margin pixels (pasted) plus incremental_context pixels (seen, not pasted);
+  /// beyond incremental_max_share of the frame the whole frame is segmented again.
+  int incremental_margin = 8;
+  int incremental_context = 16;
+  double incremental_max_share = 0.5;
 };
 
 /// The segmentation stage. segment() is const and keeps no state: share one instance freely.
@@ -92,10 +101,14 @@ class Segmenter {
   /// Segments the output of the depth stage.
   [[nodiscard]] Segmentation segment(const DepthStageResult& depth, const RgbImage& rgb) const;
 
-  /// Re-segments after a change. `changed` is 1 where the scene changed (RGB grid). Regions of
-  /// `previous` that do not touch the change keep their pixels and ids; the rest of the frame is
-  /// segmented again and its regions get the id of the previous region they overlap most (IoU >=
-  /// 0.5, when that id is free) or fresh ids above every id used so far.
+  /// Re-segments after a change. `changed` is nonzero where the scene changed (RGB grid). An
+  /// empty mask returns `previous`. Otherwise only a window around the change's bounding box
+  /// (SegmenterConfig::incremental_margin plus context) goes through the depth stage and the
+  /// segmentation again; outside it `previous` is kept pixel for pixel. A new region in the
+  /// window takes the id of the previous region that covers most of its unchanged pixels (an
+  /// unchanged object, the table continuing past the window), else a fresh id above every id
+  /// used so far. When the window exceeds incremental_max_share of the frame, the whole frame is
+  /// segmented again and regions of `previous` that no changed pixel touches keep pixels and ids.
   [[nodiscard]] Segmentation segment_incremental(const Frame& frame, const Segmentation& previous,
                                                  const MaskImage& changed) const;
 

@@ -37,7 +37,7 @@ TEST(DepthStage, FillingNeverBridgesADepthEdge) {
     for (int x = 314; x < 326; ++x) depth[static_cast<std::size_t>(y * 640 + x)] = 0.0f;
   }
   for (DepthFilter f : {DepthFilter::kBox, DepthFilter::kJointBilateral, DepthFilter::kGuided,
-                        DepthFilter::kFastGlobalSmoother}) {
+                        DepthFilter::kFastGlobalSmoother, DepthFilter::kDomainTransform}) {
     DepthStageConfig c;
     c.filter = f;
     const DepthStage stage(Calibration::registered(vga(), "test"), c);
@@ -160,26 +160,28 @@ FillFigures blank_and_fill(const Frame& f, const Calibration& calib, DepthFilter
 // invent (error > 2 cm) almost nothing.
 TEST(DepthStage, FilterComparisonOnOsdFramesWithBlankedPixels) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
-  const DepthFilter filters[] = {DepthFilter::kBox, DepthFilter::kJointBilateral,
-                                 DepthFilter::kGuided, DepthFilter::kFastGlobalSmoother};
-  FillFigures sum[4];
+  const DepthFilter filters[] = {DepthFilter::kDomainTransform, DepthFilter::kBox,
+                                 DepthFilter::kJointBilateral, DepthFilter::kGuided,
+                                 DepthFilter::kFastGlobalSmoother};
+  constexpr int kFilters = 5;
+  FillFigures sum[kFilters];
   const char* scenes[] = {"learn3.pcd", "learn20.pcd", "learn29.pcd", "learn36.pcd"};
   for (const char* s : scenes) {
     auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + s));
     const Frame f = *rec->next();
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < kFilters; ++k) {
       const FillFigures r = blank_and_fill(f, rec->info().calibration, filters[k]);
       sum[k].filled += r.filled / 4;
       sum[k].rmse += r.rmse / 4;
       sum[k].invented += r.invented / 4;
     }
   }
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < kFilters; ++k) {
     std::printf("filter %-16s filled %.3f  rmse %.4f m  invented(>2cm) %.4f\n",
                 to_string(filters[k]).c_str(), sum[k].filled, sum[k].rmse, sum[k].invented);
   }
-  const FillFigures& chosen = sum[1];  // the default, joint bilateral
-  EXPECT_EQ(DepthStageConfig{}.filter, DepthFilter::kJointBilateral);
+  const FillFigures& chosen = sum[0];  // the default, domain transform
+  EXPECT_EQ(DepthStageConfig{}.filter, DepthFilter::kDomainTransform);
   EXPECT_GT(chosen.filled, 0.5);
   EXPECT_LT(chosen.rmse, 0.01);
   EXPECT_LT(chosen.invented, 0.02);
