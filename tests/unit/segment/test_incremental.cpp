@@ -1,0 +1,95 @@
+// Incremental segmentation on a synthetic sequence (synth:9:sequence:8: a leaf removed, one
+// added, one moved, a hand passing): with a change mask over the event's object (its ground-truth
+// pixels before and after, dilated by 4), every other object keeps its region id and an added or
+// moved object gets a region with IoU >= 0.5.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+#include "unstack/segment/segmentation.hpp"
+#include "unstack/synth/recording.hpp"
+
+namespace unstack {
+namespace {
+
+std::uint16_t majority(const LabelImage& labels, const LabelImage& gt, std::uint16_t id) {
+  std::map<std::uint16_t, std::size_t> count;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    if (gt.data()[i] == id && labels.data()[i] != 0) ++count[labels.data()[i]];
+  }
+  std::uint16_t best = 0;
+  std::size_t n = 0;
+  for (const auto& [l, k] : count) {
+    if (k > n) {
+      n = k;
+      best = l;
+    }
+  }
+  return best;
+}
+
+TEST(SegmenterIncremental, SyntheticSequenceKeepsIdsOfUnchangedObjects) {
+  const synth::SynthRecording rec(synth::SynthSpec{9, synth::SceneKind::kSequence, 8});
+  const Segmenter seg(rec.info().calibration);
+  int checked = 0;
+  for (const synth::SequenceEvent& e : rec.sequence().events) {
+    using T = synth::SequenceEvent::Type;
+    if (e.frame < 1 || e.frame >= 8 || !(e.type == T::kRemove || e.type == T::kAdd || e.type == T::kMove)) {
+      continue;
+    }
+    const auto i0 = static_cast<std::size_t>(e.frame - 1), i1 = static_cast<std::size_t>(e.frame);
+    const LabelImage gt0 = rec.render(i0).labels, gt1 = rec.render(i1).labels;
+    const int w = gt0.width(), h = gt0.height();
+    const auto hand = static_cast<std::uint16_t>(rec.sequence().hand_id);
+    const auto obj = static_cast<std::uint16_t>(e.object);
+    std::vector<std::uint8_t> mask(gt0.size(), 0);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::uint16_t a = gt0.at(x, y), b = gt1.at(x, y);
+        const bool hit = a == obj || b == obj || (hand && (a == hand || b == hand));
+        if (!hit) continue;
+        for (int yy = std::max(0, y - 4); yy <= std::min(h - 1, y + 4); ++yy) {
+          for (int xx = std::max(0, x - 4); xx <= std::min(w - 1, x + 4); ++xx) {
+            mask[static_cast<std::size_t>(yy * w + xx)] = 1;
+          }
+        }
+      }
+    }
+    const Segmentation s0 = seg.segment(rec.frame(i0));
+    const Segmentation s1 = seg.segment_incremental(rec.frame(i1), s0, MaskImage(w, h, mask));
+    std::map<std::uint16_t, std::size_t> area0, area1, in_mask;
+    for (std::size_t i = 0; i < gt0.size(); ++i) {
+      ++area0[gt0.data()[i]];
+      ++area1[gt1.data()[i]];
+      if (mask[i]) ++in_mask[gt1.data()[i]];
+    }
+    for (const auto& [id, a1] : area1) {
+      if (id == 0 || id == obj || id == hand || a1 < 500 || area0[id] < 500) continue;
+      if (in_mask[id] * 20 > a1) continue;  // more than 5 % inside the change
+      const std::uint16_t l0 = majority(s0.labels, gt0, id), l1 = majority(s1.labels, gt1, id);
+      EXPECT_EQ(l0, l1) << "object " << id << " at event frame " << e.frame;
+      ++checked;
+    }
+    if (e.type != T::kRemove && area1[obj] >= 500) {
+      double best = 0;
+      std::map<std::uint16_t, std::size_t> inter, area;
+      for (std::size_t i = 0; i < gt1.size(); ++i) {
+        const std::uint16_t l = s1.labels.data()[i];
+        if (l) ++area[l];
+        if (l && gt1.data()[i] == obj) ++inter[l];
+      }
+      for (const auto& [l, k] : inter) {
+        best = std::max(best, static_cast<double>(k) / static_cast<double>(area[l] + area1[obj] - k));
+      }
+      std::printf("event frame %d (%s): changed object %u best IoU %.3f\n", e.frame,
+                  synth::to_string(e.type), unsigned{obj}, best);
+      EXPECT_GE(best, 0.5) << "changed object " << obj << " at frame " << e.frame;
+    }
+  }
+  std::printf("unchanged objects checked for a stable id: %d\n", checked);
+  EXPECT_GT(checked, 0);
+}
+
+}  // namespace
+}  // namespace unstack
