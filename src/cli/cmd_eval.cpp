@@ -30,6 +30,13 @@ namespace unstack::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+/// A bad option value found after parsing: exit code 2, like CLI11's own errors.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
+};
 using support::RegionId;
 using support::SupportType;
 
@@ -362,7 +369,7 @@ int run_scaling(const EvalCliOptions& o) {
 
 int run_eval(const EvalCliOptions& o) {
   if (o.classifier != "geometric" && o.classifier != "truth") {
-    throw CLI::ValidationError("--classifier", "'" + o.classifier +
+    throw UsageError(std::string("--classifier") + ": " + "'" + o.classifier +
                                                    "' is not available: geometric or truth");
   }
   install_interrupt_handlers();
@@ -376,7 +383,7 @@ int run_eval(const EvalCliOptions& o) {
   Progress progress("eval synth " + o.split, total);
   for (const std::string& kind_name : o.kinds) {
     const auto kind = synth::parse_scene_kind(kind_name);
-    if (!kind) throw CLI::ValidationError("--kinds", "unknown scene kind '" + kind_name + "'");
+    if (!kind) throw UsageError(std::string("--kinds") + ": " + "unknown scene kind '" + kind_name + "'");
     for (const std::uint64_t seed : seeds) {
       if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
       progress.update(done++);
@@ -408,7 +415,7 @@ int run_eval(const EvalCliOptions& o) {
   // OSD learn scenes.
   if (!o.osd.empty()) {
     if (o.support_truth.empty()) {
-      throw CLI::ValidationError("--support-truth", "--osd needs --support-truth DIR");
+      throw UsageError(std::string("--support-truth") + ": " + "--osd needs --support-truth DIR");
     }
     const auto truths = plan::load_osd_support_dir(o.support_truth);
     auto rec = open_recording(o.osd);

@@ -25,6 +25,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
+/// A bad option value found after parsing: exit code 2, like CLI11's own errors.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
+};
+
 struct PlanCliOptions {
   SourceOptions source;
   std::string target;
@@ -51,7 +58,7 @@ int parse_int(std::string_view s, const std::string& spec) {
   int v = 0;
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc{} || p != s.data() + s.size() || v < 0) {
-    throw CLI::ValidationError("--target", "'" + spec +
+    throw UsageError(std::string("--target") + ": " + "'" + spec +
                                                "' is not a target: expected region:N, N, px:X,Y or "
                                                "label:N");
   }
@@ -125,11 +132,11 @@ std::uint16_t resolve_target(const Target& t, const std::string& spec, const Lab
 int run_plan(const PlanCliOptions& o) {
   const Target target = parse_target(o.target);
   if (o.classifier != "geometric" && o.classifier != "truth") {
-    throw CLI::ValidationError("--classifier", "'" + o.classifier +
+    throw UsageError(std::string("--classifier") + ": " + "'" + o.classifier +
                                                    "' is not available: geometric or truth");
   }
   if (o.regions != "segmented" && o.regions != "ground-truth") {
-    throw CLI::ValidationError("--regions", "expected segmented or ground-truth");
+    throw UsageError(std::string("--regions") + ": " + "expected segmented or ground-truth");
   }
   auto rec = open_source(o.source);
   const auto* synth_rec = dynamic_cast<const synth::SynthRecording*>(rec.get());
@@ -138,8 +145,7 @@ int run_plan(const PlanCliOptions& o) {
   if (o.classifier == "truth") {
     if (osd) {
       if (o.support_truth.empty()) {
-        throw CLI::ValidationError("--support-truth",
-                                   "--classifier truth on OSD scenes needs --support-truth DIR");
+        throw UsageError(std::string("--support-truth") + ": " + "--classifier truth on OSD scenes needs --support-truth DIR");
       }
       osd_truth = plan::load_osd_support_dir(o.support_truth);
     } else if (synth_rec == nullptr) {

@@ -1,0 +1,112 @@
+// `unstack plan` and `unstack eval` end to end, on synthetic scenes (exact ground truth) and an OSD
+// scene with the checked support ground truth (tests/data/osd-support).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+#include "unstack/synth/generator.hpp"
+#include "unstack/synth/ground_truth.hpp"
+
+namespace unstack {
+namespace {
+
+using testing::run_unstack;
+using testing::TempDir;
+
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// Synthetic scene 19 (stack): on the ground-truth regions, every graspable target with something on
+// it gets the order of synth::support_plan, with the ground-truth classifier (a check of the
+// planner) and with the geometric model, for the two stacks of the scene.
+TEST(PlanCli, SynthStacksMatchTheGroundTruthOrder) {
+  const synth::Scene scene = synth::generate_scene(19, synth::SceneKind::kStack);
+  const auto links = scene.active_links();
+  for (const int target : {4, 7}) {
+    const std::vector<int> expected = synth::support_plan(links, target).removal_order;
+    ASSERT_GE(expected.size(), 3u);
+    for (const std::string classifier : {"truth", "geometric"}) {
+      TempDir out;
+      const auto r = run_unstack("plan synth:19:stack --target label:" + std::to_string(target) +
+                                 " --regions ground-truth --classifier " + classifier + " --out " +
+                                 out.path().string());
+      ASSERT_EQ(r.exit_code, 0) << r.output;
+      for (const char* f : {"000000.labels.png", "000000.overlay.png", "000000.json"}) {
+        EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+      }
+      const auto j = read_json(out / "000000.plan.json");
+      EXPECT_EQ(j["format"], "unstack-plan/1");
+      EXPECT_EQ(j["target"], target);
+      EXPECT_EQ(j["order"].get<std::vector<int>>(), expected) << classifier << " " << j.dump();
+      EXPECT_EQ(j["stable"], true);
+      EXPECT_LT(j["classifier_calls"].get<int>(), j["all_pairs_calls"].get<int>());
+      EXPECT_EQ(j["steps"].size(), expected.size());
+    }
+  }
+}
+
+// Bad targets: clear errors with the right exit codes, never a hang.
+TEST(PlanCli, BadTargetsAreClearErrors) {
+  TempDir out;
+  auto r = run_unstack("plan synth:19:stack --target region:999 --out " + out.path().string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("target 999 is not one of the"), std::string::npos) << r.output;
+  r = run_unstack("plan synth:19:stack --target px:9999,1 --out " + out.path().string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("the pixel lies outside the 640x480 image"), std::string::npos)
+      << r.output;
+  r = run_unstack("plan synth:19:stack --target foo --out " + out.path().string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("'foo' is not a target"), std::string::npos) << r.output;
+  // A graspable with nothing on it: the order of just the target (object 13, a free can).
+  TempDir out2;
+  r = run_unstack("plan synth:19:stack --target label:13 --regions ground-truth --out " +
+                  out2.path().string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_json(out2 / "000000.plan.json")["order"], nlohmann::json::array({13}));
+}
+
+// OSD learn17 (two stacked boxes): the checked ground truth says 3 lies on 2; planning for 2 over
+// the ground-truth regions gives [3, 2] with the ground truth and with the geometric model.
+TEST(PlanCli, OsdStackedBoxes) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn17.pcd");
+  const std::string truth = std::string(UNSTACK_TEST_DATA_DIR) + "/osd-support";
+  const auto gt = read_json(truth + "/learn17.json");
+  std::vector<int> expected;
+  for (const auto& t : gt["targets"]) {
+    if (t["target"] == 2) expected = t["order"].get<std::vector<int>>();
+  }
+  ASSERT_EQ(expected, (std::vector<int>{3, 2}));
+  for (const std::string classifier : {"truth", "geometric"}) {
+    TempDir out;
+    const auto r = run_unstack("plan " + testing::real_data("osd-learn/learn17.pcd").string() +
+                               " --target label:2 --regions ground-truth --classifier " +
+                               classifier + " --support-truth " + truth + " --out " +
+                               out.path().string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_EQ(read_json(out / "000000.plan.json")["order"].get<std::vector<int>>(), expected)
+        << classifier;
+  }
+}
+
+// The evaluation harness on the ground-truth classifier: every pair right by construction (this
+// checks the harness, it is not a classifier's accuracy), orders exact on ground-truth regions.
+TEST(EvalCli, HarnessIsExactWithTheGroundTruthClassifier) {
+  TempDir out;
+  const auto r = run_unstack("eval --split test --seeds 2 --kinds stack --no-segmented "
+                             "--classifier truth --json " + (out / "e.json").string(), 300);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = read_json(out / "e.json");
+  const auto& c = j["results"]["synth-test|ground-truth"];
+  EXPECT_GT(c["pairs"].get<int>(), 50);
+  EXPECT_DOUBLE_EQ(c["support_accuracy"].get<double>(), 1.0);
+  EXPECT_EQ(c["order_exact"], c["targets"]);
+  EXPECT_LT(c["calls_per_plan"].get<double>(), c["calls_per_plan_all_pairs"].get<double>());
+}
+
+}  // namespace
+}  // namespace unstack
