@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <memory>
 #include <stdexcept>
 
 namespace unstack::change {
@@ -29,36 +30,55 @@ cv::Mat subsample(const DepthImage& d, int step) {
   return out;
 }
 
+}  // namespace
+
+// A depth image on the comparison grid, with the nearest and farthest reading around each pixel
+// (the tolerance window): made once per frame, used as "current" and later as "reference".
+struct PreparedDepth {
+  cv::Mat z;   // subsampled depth, 0 = none
+  cv::Mat lo;  // min over the window, kNoReading where there is none
+  cv::Mat hi;  // max over the window
+  int width = 0, height = 0;  // full grid
+};
+
+namespace {
+
+std::shared_ptr<PreparedDepth> prepare(const DepthImage& d, const ChangeConfig& c) {
+  auto p = std::make_shared<PreparedDepth>();
+  const int step = std::max(1, c.step);
+  p->width = d.width();
+  p->height = d.height();
+  p->z = subsample(d, step);
+  if (step <= 1) p->z = p->z.clone();  // own the pixels: the image may go away
+  const int r = std::max(0, (c.tolerance_px + step - 1) / step);
+  cv::Mat for_min = p->z.clone();
+  for_min.setTo(kNoReading, p->z <= 0.0f);
+  if (r > 0) {
+    const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1));
+    cv::erode(for_min, p->lo, k);
+    cv::dilate(p->z, p->hi, k);
+  } else {
+    p->lo = for_min;
+    p->hi = p->z;
+  }
+  return p;
+}
+
 // The changed-pixel mask on the subsampled grid, and for each changed pixel whether it came nearer.
 struct RawChange {
   cv::Mat changed;  // CV_8U, 1 = changed
   cv::Mat nearer;   // CV_8U, 1 = changed and nearer
 };
 
-RawChange raw_change(const DepthImage& current, const DepthImage& reference,
+// A pixel of `current` changed when it is outside [lo - t, hi + t] of the reference window.
+RawChange raw_change(const PreparedDepth& current, const PreparedDepth& reference,
                      const ChangeConfig& c) {
-  const int step = std::max(1, c.step);
-  cv::Mat cur = subsample(current, step);
-  cv::Mat ref = subsample(reference, step);
-  // The reference's nearest and farthest reading in the tolerance window: a pixel changed only
-  // when it is outside [min - t, max + t] for every reading around it.
-  const int r = std::max(0, (c.tolerance_px + step - 1) / step);
-  cv::Mat ref_for_min = ref.clone();
-  ref_for_min.setTo(kNoReading, ref <= 0.0f);
-  cv::Mat ref_min, ref_max;
-  if (r > 0) {
-    const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1));
-    cv::erode(ref_for_min, ref_min, k);
-    cv::dilate(ref, ref_max, k);
-  } else {
-    ref_min = ref_for_min;
-    ref_max = ref;
-  }
+  const cv::Mat& cur = current.z;
   RawChange out{cv::Mat::zeros(cur.size(), CV_8U), cv::Mat::zeros(cur.size(), CV_8U)};
   for (int y = 0; y < cur.rows; ++y) {
     const float* z = cur.ptr<float>(y);
-    const float* lo = ref_min.ptr<float>(y);
-    const float* hi = ref_max.ptr<float>(y);
+    const float* lo = reference.lo.ptr<float>(y);
+    const float* hi = reference.hi.ptr<float>(y);
     std::uint8_t* ch = out.changed.ptr<std::uint8_t>(y);
     std::uint8_t* nr = out.nearer.ptr<std::uint8_t>(y);
     for (int x = 0; x < cur.cols; ++x) {
@@ -158,8 +178,8 @@ ChangeMap compare_depth(const DepthImage& current, const DepthImage& reference,
     throw std::invalid_argument("compare_depth: images of different sizes");
   }
   if (current.empty()) return {};
-  return blobs_of(raw_change(current, reference, config), current.width(), current.height(), config,
-                  true);
+  return blobs_of(raw_change(*prepare(current, config), *prepare(reference, config), config),
+                  current.width(), current.height(), config, true);
 }
 
 std::string_view to_string(SceneState state) noexcept {
@@ -185,24 +205,28 @@ MonitorVerdict SceneMonitor::update(const DepthImage& depth) {
     v.still_frames = 0;
     return v;
   }
-  if (reference_.empty() || reference_.width() != depth.width() ||
-      reference_.height() != depth.height()) {
-    reference_ = depth;
-    previous_ = depth;
+  // Each frame is prepared once: compared with the previous frame and the reference now, kept as
+  // the previous frame (and maybe the reference) for the frames to come.
+  std::shared_ptr<const PreparedDepth> now = prepare(depth, config_);
+  if (reference_ == nullptr || reference_->width != depth.width() ||
+      reference_->height != depth.height()) {
+    reference_ = now;
+    previous_ = now;
+    reference_depth_ = depth;
     still_ = config_.settle_frames;
     v.state = SceneState::kFirst;
     v.replan = true;
     v.still_frames = still_;
     return v;
   }
+  const int w = depth.width(), h = depth.height();
   // Frame to frame: is anything moving right now? Only the blobs matter, not the mask.
-  const ChangeMap motion = blobs_of(raw_change(depth, previous_, config_), depth.width(),
-                                    depth.height(), config_, false);
-  previous_ = depth;
+  const ChangeMap motion = blobs_of(raw_change(*now, *previous_, config_), w, h, config_, false);
+  previous_ = now;
   v.moving = motion.any();
   still_ = v.moving ? 0 : still_ + 1;
   v.still_frames = still_;
-  v.vs_reference = compare_depth(depth, reference_, config_);
+  v.vs_reference = blobs_of(raw_change(*now, *reference_, config_), w, h, config_, true);
   if (!v.vs_reference.any()) {
     v.state = v.moving ? SceneState::kChanging : SceneState::kStatic;
     return v;
@@ -210,7 +234,8 @@ MonitorVerdict SceneMonitor::update(const DepthImage& depth) {
   if (still_ >= config_.settle_frames) {
     v.state = SceneState::kSettled;
     v.replan = true;
-    reference_ = depth;
+    reference_ = now;
+    reference_depth_ = depth;
     return v;
   }
   v.state = SceneState::kChanging;
@@ -218,8 +243,9 @@ MonitorVerdict SceneMonitor::update(const DepthImage& depth) {
 }
 
 void SceneMonitor::reset() noexcept {
-  reference_ = {};
-  previous_ = {};
+  reference_.reset();
+  previous_.reset();
+  reference_depth_ = {};
   still_ = 0;
 }
 

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -88,7 +89,10 @@ struct MonitorVerdict {
   int still_frames = 0;        ///< frames in a row without frame-to-frame change
 };
 
-/// Stateful; one frame at a time, in order (a serial pipeline stage).
+struct PreparedDepth;  // a frame on the comparison grid (change_detector.cpp)
+
+/// Stateful; one frame at a time, in order (a serial pipeline stage). Each frame is subsampled and
+/// min/max-filtered once, then compared with the previous frame and with the reference.
 class SceneMonitor {
  public:
   explicit SceneMonitor(ChangeConfig config = {}) : config_(config) {}
@@ -99,12 +103,14 @@ class SceneMonitor {
   /// Forget the reference (the next frame is planned as a first frame).
   void reset() noexcept;
   [[nodiscard]] const ChangeConfig& config() const noexcept { return config_; }
-  [[nodiscard]] const DepthImage& reference() const noexcept { return reference_; }
+  /// The depth of the scene the current plan was made for (empty before the first frame).
+  [[nodiscard]] const DepthImage& reference() const noexcept { return reference_depth_; }
 
  private:
   ChangeConfig config_;
-  DepthImage reference_;
-  DepthImage previous_;
+  std::shared_ptr<const PreparedDepth> reference_;
+  std::shared_ptr<const PreparedDepth> previous_;
+  DepthImage reference_depth_;
   int still_ = 0;
 };
 
