@@ -31,3 +31,6 @@ endif()
 if(TARGET unstack_pipeline AND TARGET unstack_synth)
   unstack_add_benchmark(bench_replan SOURCES bench_replan.cpp LIBS unstack_pipeline unstack_synth)
 endif()
+if(TARGET unstack_plan)  # H4
+  unstack_add_benchmark(bench_plan SOURCES bench_plan.cpp LIBS unstack_plan unstack_support_synth)
+endif()
