@@ -58,7 +58,7 @@ struct Viewer::Impl {
     cv::Mat img = shown.clone();
     if (paused_now) {
       const std::string text = "PAUSED  space: play  n: step  s: snapshot  q: quit";
-      const int y = img.rows - 40;
+      const int y = 40;  // under the title line
       cv::rectangle(img, cv::Rect(0, y - 16, img.cols, 22), cv::Scalar(0, 0, 0), cv::FILLED);
       cv::putText(img, text, cv::Point(6, y), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
