@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -41,6 +42,8 @@ struct ContactPatch {
 struct SupportGeometry {
   std::vector<BodyGeometry> bodies;  ///< one per region, index = RegionId
   std::vector<ContactPatch> contacts;
+  /// Optional: a label id per body, for messages (empty: bodies are named by index).
+  std::vector<std::uint16_t> labels;
 
   /// Geometry that knows only relations: every body unknown, one empty contact per relation of
   /// type != kNone (the topological fallback for every object).
