@@ -19,6 +19,3 @@ set_target_properties(unstack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY
 if(TARGET unstack_plan)  # H4: unstack plan / unstack eval
   target_link_libraries(unstack PRIVATE unstack_plan unstack_support_synth)
 endif()
-if(TARGET unstack_plan)  # H4: unstack plan / unstack eval
-  target_link_libraries(unstack PRIVATE unstack_plan unstack_support_synth)
-endif()
