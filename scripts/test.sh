@@ -1,7 +1,74 @@
 #!/usr/bin/env bash
-# Sets up (packages + Release build) and runs the whole test suite through ctest.
+# The test command (README; .ci/run calls it). Steps, each timed ("== step NAME: N s"):
+#   1. release  packages + Release build + the whole ctest suite (scripts/setup.sh)
+#   2. fuzz     every libFuzzer target for UNSTACK_CI_FUZZ_SECONDS s (preset fuzz, scripts/fuzz.sh)
+#   3. asan     the whole suite under AddressSanitizer + UBSan (preset asan), bounded soak excluded
+#   4. tsan     the pipeline tests (pipeline, live, faults) under ThreadSanitizer (preset tsan)
+# Switches (environment):
+#   UNSTACK_CI_SANITIZERS=1    run steps 2-4 (default 0: the Release suite only)
+#   UNSTACK_CI_FUZZ / UNSTACK_CI_ASAN / UNSTACK_CI_TSAN = 0 or 1   one step (.ci/run: fuzz on)
+#   UNSTACK_CI_FUZZ_SECONDS=N  seconds per fuzz target (default 30)
+#   UNSTACK_SOAK_SECONDS=N     run the soak test in step 1 for N s (unset: it skips)
+# Extra arguments go to the Release ctest (e.g. -R test_io). docs/HARDENING.md has the timings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+
+all="${UNSTACK_CI_SANITIZERS:-0}"
+do_fuzz="${UNSTACK_CI_FUZZ:-$all}"
+do_asan="${UNSTACK_CI_ASAN:-$all}"
+do_tsan="${UNSTACK_CI_TSAN:-$all}"
+jobs="$(nproc)"
+start_all=$(date +%s)
+timings=()
+step_start=0
+begin() { step_start=$(date +%s); echo "== step $1: start $(date -u +%H:%M:%S)"; }
+end() {
+  local s=$(( $(date +%s) - step_start ))
+  timings+=("$1 ${s}s")
+  echo "== step $1: ${s} s"
+}
+
+# Clang and its sanitizer / libFuzzer runtimes are needed only by the fuzz step.
+extra=""
+[ "$do_fuzz" = "1" ] && extra="clang libclang-rt-14-dev"
+
+begin release
+UNSTACK_EXTRA_PACKAGES="${UNSTACK_EXTRA_PACKAGES:-} $extra" scripts/setup.sh
 build_dir="${UNSTACK_BUILD_DIR:-build}"
-ctest --test-dir "$build_dir" --output-on-failure --timeout 600 -j "$(nproc)" "$@"
+ctest --test-dir "$build_dir" --output-on-failure --timeout 600 -j "$jobs" "$@"
+end release
+
+if [ "$do_fuzz" = "1" ]; then
+  begin fuzz
+  UNSTACK_FUZZ_JOBS="$jobs" UNSTACK_FUZZ_PARALLEL="$jobs" \
+    scripts/fuzz.sh "${UNSTACK_CI_FUZZ_SECONDS:-30}"
+  end fuzz
+fi
+
+if [ "$do_asan" = "1" ]; then
+  begin asan
+  [ -f build-asan/build.ninja ] || cmake --preset asan >/dev/null
+  cmake --build build-asan -j "$jobs"
+  # detect_leaks: LeakSanitizer too. The soak test measures the Release binary's memory; under ASan
+  # it would measure ASan's quarantine, so it is left out here.
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1" \
+  UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+    ctest --test-dir build-asan --output-on-failure --timeout 900 -j "$jobs" -E '^test_soak\.'
+  end asan
+fi
+
+if [ "$do_tsan" = "1" ]; then
+  begin tsan
+  [ -f build-tsan/build.ninja ] || cmake --preset tsan >/dev/null
+  # Only what the pipeline tests need: the CLI they run and their test programs.
+  cmake --build build-tsan -j "$jobs" --target unstack test_pipeline test_live test_faults fakenect_probe
+  # Debian's libtbb.so is not built with -fsanitize=thread: its scheduler's synchronisation is
+  # invisible to TSan, so task memory it recycles looks like races. tsan.supp suppresses only
+  # frames of oneTBB (docs/PIPELINE.md, docs/HARDENING.md); a race between two unstack frames fails.
+  TSAN_OPTIONS="suppressions=$PWD/tests/unit/pipeline/tsan.supp:halt_on_error=1:second_deadlock_stack=1" \
+    ctest --test-dir build-tsan --output-on-failure --timeout 900 -j "$jobs" \
+      -R '^(test_pipeline|test_live|test_faults)\.'
+  end tsan
+fi
+
+echo "== timings: ${timings[*]}; total $(( $(date +%s) - start_all )) s"

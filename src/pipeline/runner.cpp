@@ -235,7 +235,9 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
       }
     } catch (...) {
       std::lock_guard lock(mu);
-      source_error = std::current_exception();
+      // A source that fails after the run was stopped (a live watchdog firing after SIGINT) does
+      // not turn the interrupted run into an error.
+      if (!stop) source_error = std::current_exception();
     }
     std::lock_guard lock(mu);
     reader_done = true;
