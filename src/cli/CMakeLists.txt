@@ -1,7 +1,7 @@
 # Each subcommand is src/cli/cmd_<name>.cpp and registers itself (command.hpp): adding one needs no
 # edit elsewhere, only the module libraries it uses below.
 file(GLOB unstack_cli_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(unstack main.cpp common.cpp view_options.cpp ${unstack_cli_commands})
+add_executable(unstack main.cpp common.cpp view_options.cpp pipeline_options.cpp pipeline_view.cpp ${unstack_cli_commands})
 target_include_directories(unstack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(unstack PRIVATE unstack_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                       unstack_core unstack_geometry unstack_io unstack_drivers

@@ -13,6 +13,8 @@
 #include "cli/command.hpp"
 #include "cli/common.hpp"
 #include "cli/view_options.hpp"
+#include "cli/pipeline_options.hpp"
+#include "cli/pipeline_view.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/drivers/freenect.hpp"
 #include "unstack/pipeline/stages.hpp"
@@ -41,6 +43,7 @@ struct LiveCliOptions {
   std::size_t in_flight = 0;
   std::string runner = "graph";
   ViewOptions view;  // --overlay, --video, --dot, --view (cli/view_options.hpp)
+  PipelineCliOptions pipeline;
 };
 
 std::chrono::milliseconds to_ms(double s) {
@@ -74,7 +77,9 @@ int run_live(const LiveCliOptions& o) {
   LiveStats live_stats;
   {
     LiveSource source(lo);  // throws DeviceError (exit 5) when there is no Kinect
-    pipeline::Pipeline p = pipeline::make_frame_pipeline(source.info().calibration);
+    pipeline::Pipeline p =
+        pipeline::make_frame_pipeline(pipeline_config(o.pipeline, source.info().calibration));
+    PlanEventWriter plan_events(o.pipeline.events);
 
     pipeline::RunOptions ro;
     ro.runner =
@@ -90,9 +95,10 @@ int run_live(const LiveCliOptions& o) {
     const bool events = !o.no_events;
     result = pipeline::run(
         source, p,
-        [events, &views](const pipeline::FrameContext& ctx) {
+        [events, &views, &plan_events](const pipeline::FrameContext& ctx) {
           if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
-          views.on_frame(ctx.frame());
+          plan_events.write(ctx);
+          show(views, ctx);
         },
         ro);
     views.finish();
@@ -150,6 +156,7 @@ UNSTACK_COMMAND(
     live, "Run the pipeline on a live Kinect (or under fakenect on a dump)", [](CLI::App& app) {
       auto o = std::make_shared<LiveCliOptions>();
       app.add_option("--frames", o->frames, "Stop after this many frames");
+      add_pipeline_options(app, o->pipeline);
       app.add_option("--timeout", o->timeout_s,
                      "Watchdog: seconds without a depth frame that make a stall")
           ->capture_default_str()

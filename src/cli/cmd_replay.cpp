@@ -7,6 +7,8 @@
 #include "cli/command.hpp"
 #include "cli/common.hpp"
 #include "cli/view_options.hpp"
+#include "cli/pipeline_options.hpp"
+#include "cli/pipeline_view.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/io/replay.hpp"
 #include "unstack/pipeline/stages.hpp"
@@ -32,13 +34,15 @@ struct ReplayCliOptions {
   int threads = 0;
   std::size_t in_flight = 0;
   ViewOptions view;  // --overlay, --video, --dot, --view (cli/view_options.hpp)
+  PipelineCliOptions pipeline;
 };
 
 // Replay through the pipeline: paced replay drops the oldest unstarted frame when busy (like
 // live), as fast as possible drops nothing.
 int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const SourceInfo& info,
                         double speed, std::size_t expected_frames) {
-  pipeline::Pipeline p = pipeline::make_frame_pipeline(info.calibration);
+  pipeline::Pipeline p = pipeline::make_frame_pipeline(pipeline_config(o.pipeline, info.calibration));
+  PlanEventWriter plan_events(o.pipeline.events);
   pipeline::RunOptions ro;
   ro.runner = o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;
   ro.threads = o.threads;
@@ -53,9 +57,10 @@ int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const Sou
   // The sink runs serially, in frame order, so it may print and count without a lock.
   const auto r = pipeline::run(
       replayer, p,
-      [events, &progress, &done, &views](const pipeline::FrameContext& ctx) {
+      [events, &progress, &done, &views, &plan_events](const pipeline::FrameContext& ctx) {
         if (events) std::cout << pipeline::frame_event(ctx).dump() << "\n" << std::flush;
-        views.on_frame(ctx.frame());
+        plan_events.write(ctx);
+        show(views, ctx);
         progress.update(++done);
       },
       ro);
@@ -142,6 +147,7 @@ UNSTACK_COMMAND(replay, "Replay a recording through the pipeline (pacing, loopin
                   app.add_flag("--strict", o->strict, "A corrupt frame is fatal (exit 3), not skipped");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
                   app.add_flag("--frames", o->frames, "Print one JSON line per frame on stdout");
+                  add_pipeline_options(app, o->pipeline);
                   app.add_flag("--profile", o->profile, "Print per-stage latency at the end");
                   app.add_option("--stats", o->stats, "Write the run summary JSON to FILE");
                   app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON to FILE");

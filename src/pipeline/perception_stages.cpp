@@ -71,15 +71,17 @@ void SegmentStage::process(FrameContext& ctx) {
         incremental ? segmenter_.segment_incremental(f, *current_.segmentation,
                                                      change.verdict.vs_reference.mask)
                     : segmenter_.segment(d, rgb));
-    // Versions: a region keeps its version only when its id survived and the change did not
-    // touch it in the previous segmentation.
+    // Versions: a region keeps its version only when its id survived, the change did not touch it
+    // in the previous segmentation, and it has exactly the pixels it had.
     std::vector<std::uint8_t> touched(65536, incremental ? 0 : 1);
     if (incremental) {
       const std::uint16_t* prev = current_.segmentation->labels.data();
+      const std::uint16_t* now = seg->labels.data();
       const std::uint8_t* mask = change.verdict.vs_reference.mask.data();
       const std::size_t n = current_.segmentation->labels.size();
       for (std::size_t i = 0; i < n; ++i) {
         if (mask[i] && prev[i]) touched[prev[i]] = 1;
+        if (prev[i] != now[i]) touched[prev[i]] = touched[now[i]] = 1;
       }
     }
     auto versions = std::make_shared<std::map<std::uint16_t, std::uint64_t>>();

@@ -4,3 +4,8 @@ unstack_add_gtest(test_live SOURCES test_live.cpp
 add_dependencies(test_live unstack)
 find_program(FAKENECT_EXE fakenect)
 target_compile_definitions(test_live PRIVATE FAKENECT_EXE="${FAKENECT_EXE}")
+if(TARGET unstack_synth)
+  unstack_add_gtest(test_live_plans SOURCES test_live_plans.cpp LIBS unstack_synth TIMEOUT 1200)
+  add_dependencies(test_live_plans unstack)
+  target_compile_definitions(test_live_plans PRIVATE FAKENECT_EXE="${FAKENECT_EXE}")
+endif()

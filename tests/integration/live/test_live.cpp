@@ -2,6 +2,7 @@
 // dump) and with no device at all. Every command runs under `timeout`, so no test can hang.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <map>
@@ -112,7 +113,9 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
   const auto dump = testing::real_data("openiss-desk");
-  const auto r = run(under_fakenect(dump, "--timeout 0.5 --stats " + (t / "s.json").string()), t);
+  // The driver alone: registration only, so a busy machine drops as little as possible.
+  const auto r = run(
+      under_fakenect(dump, "--stages depth --timeout 0.5 --stats " + (t / "s.json").string()), t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   FakenectRecording rec(dump);
   std::map<std::uint32_t, std::size_t> by_device_time;
@@ -196,29 +199,40 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  const auto r =
-      run(under_fakenect(testing::real_data("openiss-desk"),
-                         "--timeout 0.3 --no-events --trace " + (t / "trace.json").string()),
-          t);
+  // The whole product pipeline, with a target, so that every stage has a track.
+  const auto r = run(under_fakenect(testing::real_data("openiss-desk"),
+                                    "--timeout 0.3 --no-events --target px:320,240 --trace " +
+                                        (t / "trace.json").string() + " --stats " +
+                                        (t / "s.json").string()),
+                     t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(json_lines(r.out).empty());
   std::ifstream in(t / "trace.json");
   const auto trace = nlohmann::json::parse(in);
-  std::set<std::uint64_t> frames;
-  std::size_t calls = 0;
-  bool named = false;
+  std::ifstream sin(t / "s.json");
+  const auto stats = nlohmann::json::parse(sin);
+  const std::vector<std::string> stages{"depth", "change", "smooth", "segment", "target", "plan"};
+  std::map<std::string, std::set<std::uint64_t>> frames_of;
+  std::set<std::string> named;
   for (const auto& e : trace["traceEvents"]) {
     if (e["ph"] == "X") {
-      EXPECT_EQ(e["name"], "depth");
-      EXPECT_EQ(e["tid"], 0);
-      frames.insert(e["args"]["frame"].get<std::uint64_t>());
-      ++calls;
+      const std::string name = e["name"];
+      const auto it = std::find(stages.begin(), stages.end(), name);
+      ASSERT_NE(it, stages.end()) << name;
+      EXPECT_EQ(e["tid"], it - stages.begin()) << name;  // one track per stage, in pipeline order
+      EXPECT_TRUE(frames_of[name].insert(e["args"]["frame"].get<std::uint64_t>()).second)
+          << name << " called twice on a frame";
     }
-    if (e["ph"] == "M" && e["name"] == "thread_name" && e["args"]["name"] == "depth") named = true;
+    if (e["ph"] == "M" && e["name"] == "thread_name") named.insert(e["args"]["name"]);
   }
-  EXPECT_GE(frames.size(), 45u);    // live mode may drop a frame on a busy machine
-  EXPECT_EQ(calls, frames.size());  // one depth call per frame
-  EXPECT_TRUE(named);
+  const auto out = stats["frames"].get<std::size_t>();
+  EXPECT_EQ(out + stats["dropped"].get<std::size_t>(), 50u);  // every frame output or counted
+  for (const auto& s : stages) {
+    EXPECT_TRUE(named.count(s)) << s;
+    EXPECT_EQ(frames_of[s].size(), out) << s;  // each stage once per output frame
+    EXPECT_EQ(frames_of[s], frames_of["depth"]) << s;
+  }
+  EXPECT_GE(stats["replans"].get<int>(), 1);
 }
 
 // `unstack replay` through the pipeline: as fast as possible the graph drops nothing and prints

@@ -100,7 +100,14 @@ TEST(PerceptionStages, DepthLevelIsRegistrationOnly) {
   const Pipeline q = make_frame_pipeline(full);
   std::vector<std::string> names;
   for (const auto& s : q.stages()) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"depth", "change", "smooth", "segment"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"depth", "change", "smooth", "segment", "plan"}));
+  PipelineConfig targeted;
+  targeted.target = "px:320,240";
+  std::vector<std::string> with_target;
+  const Pipeline t = make_frame_pipeline(targeted);
+  for (const auto& s : t.stages()) with_target.push_back(s.name);
+  EXPECT_EQ(with_target,
+            (std::vector<std::string>{"depth", "change", "smooth", "segment", "target", "plan"}));
 }
 
 }  // namespace

@@ -1,0 +1,60 @@
+#include "cli/pipeline_options.hpp"
+
+#include <iostream>
+
+#include "unstack/core/error.hpp"
+#include "unstack/pipeline/output.hpp"
+
+namespace unstack::cli {
+
+void add_pipeline_options(CLI::App& app, PipelineCliOptions& o) {
+  app.add_option("--stages", o.stages,
+                 "full (depth, change, smooth, segment, target, plan) or depth (registration "
+                 "only)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"full", "depth"}));
+  app.add_option("--target", o.target,
+                 "The object to pick: region:N, px:X,Y, label:N or template:NAME (docs/TARGET.md); "
+                 "none: structure classes only, no plan");
+  app.add_option("--model", o.model, "Support model: geometric, learned or fused")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"geometric", "learned", "fused"}));
+  app.add_option("--models", o.models, "Folder of structure.yml and support.yml (default config/models)");
+  app.add_option("--templates", o.templates, "Folder of target templates (default config/templates)");
+  app.add_option("--events", o.events,
+                 "Write one JSON line per plan event (first plan and every re-plan) to FILE "
+                 "(- = stdout)");
+  app.add_option("--settle", o.settle_frames,
+                 "Frames without motion before a changed scene is re-planned")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+}
+
+pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Calibration& calibration) {
+  pipeline::PipelineConfig c;
+  c.calibration = calibration;
+  c.level = o.stages == "depth" ? pipeline::PipelineLevel::kDepth : pipeline::PipelineLevel::kFull;
+  if (!o.target.empty()) c.target = o.target;
+  c.templates_dir = o.templates;
+  c.plan.model = pipeline::parse_support_model(o.model);
+  c.plan.models_dir = o.models;
+  c.change.settle_frames = o.settle_frames;
+  return c;
+}
+
+PlanEventWriter::PlanEventWriter(const std::string& path) : path_(path) {
+  if (path.empty() || path == "-") return;
+  file_ = std::make_unique<std::ofstream>(path, std::ios::out | std::ios::trunc);
+  if (!*file_) throw InputError(path, "cannot write the plan events file");
+}
+
+void PlanEventWriter::write(const pipeline::FrameContext& ctx) {
+  if (path_.empty() || !ctx.replanned()) return;
+  const std::string line = pipeline::frame_event(ctx).dump() + "\n";
+  std::ostream& out = file_ ? static_cast<std::ostream&>(*file_) : std::cout;
+  out << line << std::flush;
+  if (!out) throw InputError(path_, "writing the plan events failed (disk full?)");
+  ++written_;
+}
+
+}  // namespace unstack::cli

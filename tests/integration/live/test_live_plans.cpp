@@ -1,0 +1,114 @@
+// The live driver makes the same plans as replay: a synthetic 300-frame sequence with three scene
+// changes (docs/SYNTH.md) is written as a fakenect dump, played through `unstack live` under
+// Debian's fakenect (paced like a Kinect: frames may be dropped, and every drop is counted) and
+// through `unstack replay` as fast as possible (nothing dropped). The target is named by a pixel,
+// as a user would: labels do not travel through libfreenect. Every command runs under `timeout`.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+#include "unstack/synth/ground_truth.hpp"
+#include "unstack/synth/recording.hpp"
+
+namespace unstack {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::TempDir;
+
+int sh(const std::string& cmd, int timeout_s) {
+  const int status = std::system(("timeout -s KILL " + std::to_string(timeout_s) + " " + cmd).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::vector<nlohmann::json> read_lines(const fs::path& p) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(p);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));  // throws on a torn line
+  }
+  return out;
+}
+
+TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
+  if (std::string(FAKENECT_EXE).find("NOTFOUND") != std::string::npos) {
+    GTEST_SKIP() << "fakenect not installed (Debian package libfreenect-bin)";
+  }
+  TempDir t;
+  constexpr std::uint64_t kSeed = 3;
+  ASSERT_EQ(sh(std::string(UNSTACK_EXE) + " synth --seed 3 --count 1 --kind sequence --frames 300 --out " +
+                   (t / "dumps").string() + " >/dev/null 2>" + (t / "synth.err").string(),
+               600),
+            0);
+  fs::path dump;
+  for (const auto& e : fs::directory_iterator(t / "dumps")) {
+    if (e.is_directory()) dump = e.path();
+  }
+  ASSERT_FALSE(dump.empty());
+  // The target: the object with most on it that no event touches, named by its centre pixel.
+  synth::SynthRecording rec({kSeed, synth::SceneKind::kSequence, 300});
+  const auto& seq = rec.sequence();
+  const synth::Scene s0 = seq.at(0);
+  int target = 0;
+  std::size_t most = 0;
+  for (const auto& o : s0.objects) {
+    bool touched = false;
+    for (const auto& e : seq.events) touched = touched || e.object == o.id;
+    if (touched || !o.present || o.structure != synth::StructureClass::kGraspable) continue;
+    const auto p = synth::support_plan(s0.active_links(), o.id);
+    if (target == 0 || p.dependents.size() > most) target = o.id, most = p.dependents.size();
+  }
+  ASSERT_NE(target, 0);
+  const LabelImage labels = *rec.frame(0).labels();
+  long sx = 0, sy = 0, n = 0;
+  for (int y = 0; y < labels.height(); ++y) {
+    for (int x = 0; x < labels.width(); ++x) {
+      if (labels.at(x, y) == target) sx += x, sy += y, ++n;
+    }
+  }
+  ASSERT_GT(n, 0);
+  // The centroid may fall outside a non-convex region: take the target pixel nearest to it.
+  const double cx = static_cast<double>(sx) / n, cy = static_cast<double>(sy) / n;
+  int px = 0, py = 0;
+  double best = 1e18;
+  for (int y = 0; y < labels.height(); ++y) {
+    for (int x = 0; x < labels.width(); ++x) {
+      const double d = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+      if (labels.at(x, y) == target && d < best) best = d, px = x, py = y;
+    }
+  }
+  const std::string spec = "--target px:" + std::to_string(px) + "," + std::to_string(py);
+
+  ASSERT_EQ(sh(std::string(UNSTACK_EXE) + " replay " + dump.string() + " " + spec + " --events " +
+                   (t / "replay.jsonl").string() + " --stats " + (t / "replay.json").string() +
+                   " 2>" + (t / "replay.err").string(),
+               600),
+            0);
+  ASSERT_EQ(sh(std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + spec +
+                   " --no-events --timeout 1 --events " + (t / "live.jsonl").string() + " --stats " +
+                   (t / "live.json").string() + " >/dev/null 2>" + (t / "live.err").string(),
+               600),
+            0);
+  const auto replay = read_lines(t / "replay.jsonl");
+  const auto live = read_lines(t / "live.jsonl");
+  nlohmann::json live_stats, replay_stats;
+  std::ifstream(t / "live.json") >> live_stats;
+  std::ifstream(t / "replay.json") >> replay_stats;
+  EXPECT_EQ(replay_stats["dropped"], 0);
+  EXPECT_EQ(replay_stats["frames"], 300);
+  // Live: every frame output or counted as dropped.
+  EXPECT_EQ(live_stats["frames"].get<int>() + live_stats["dropped"].get<int>(), 300) << live_stats.dump();
+  ASSERT_EQ(replay.size(), 4u) << "first plan + three re-plans";
+  ASSERT_EQ(live.size(), replay.size());
+  for (std::size_t k = 0; k < replay.size(); ++k) {
+    EXPECT_EQ(live[k]["order"], replay[k]["order"]) << "plan " << k;
+  }
+}
+
+}  // namespace
+}  // namespace unstack
