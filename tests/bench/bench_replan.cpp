@@ -10,6 +10,7 @@
 #include <algorithm>
 
 #include "memory_source.hpp"
+#include "synth_targets.hpp"
 #include "unstack/pipeline/runner.hpp"
 #include "unstack/pipeline/stages.hpp"
 #include "unstack/synth/ground_truth.hpp"
@@ -24,20 +25,6 @@ struct Loaded {
   int target = 0;
 };
 
-int pick_target(const synth::SceneSequence& seq) {
-  std::vector<int> touched;
-  for (const auto& e : seq.events) touched.push_back(e.object);
-  int best = 0;
-  std::size_t most = 0;
-  const synth::Scene s0 = seq.at(0);
-  for (const auto& o : s0.objects) {
-    if (!o.present || o.structure != synth::StructureClass::kGraspable) continue;
-    if (std::find(touched.begin(), touched.end(), o.id) != touched.end()) continue;
-    const auto p = synth::support_plan(s0.active_links(), o.id);
-    if (best == 0 || p.dependents.size() > most) best = o.id, most = p.dependents.size();
-  }
-  return best;
-}
 
 const Loaded& load(synth::SceneKind kind) {
   static std::map<synth::SceneKind, Loaded> cache;
@@ -46,7 +33,7 @@ const Loaded& load(synth::SceneKind kind) {
   Loaded l;
   l.rec = std::make_unique<synth::SynthRecording>(synth::SynthSpec{3, kind, 300});
   for (std::size_t i = 0; i < l.rec->size(); ++i) l.frames.push_back(l.rec->frame(i));
-  l.target = pick_target(l.rec->sequence());
+  l.target = testing::most_loaded_untouched_object(l.rec->sequence());
   return cache.emplace(kind, std::move(l)).first->second;
 }
 

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "synth_targets.hpp"
 #include "test_support.hpp"
 #include "unstack/synth/ground_truth.hpp"
 #include "unstack/synth/recording.hpp"
@@ -53,16 +54,7 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
   // The target: the object with most on it that no event touches, named by its centre pixel.
   synth::SynthRecording rec({kSeed, synth::SceneKind::kSequence, 300});
   const auto& seq = rec.sequence();
-  const synth::Scene s0 = seq.at(0);
-  int target = 0;
-  std::size_t most = 0;
-  for (const auto& o : s0.objects) {
-    bool touched = false;
-    for (const auto& e : seq.events) touched = touched || e.object == o.id;
-    if (touched || !o.present || o.structure != synth::StructureClass::kGraspable) continue;
-    const auto p = synth::support_plan(s0.active_links(), o.id);
-    if (target == 0 || p.dependents.size() > most) target = o.id, most = p.dependents.size();
-  }
+  const int target = testing::most_loaded_untouched_object(seq);
   ASSERT_NE(target, 0);
   const LabelImage labels = *rec.frame(0).labels();
   long sx = 0, sy = 0, n = 0;

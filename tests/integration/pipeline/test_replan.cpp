@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "memory_source.hpp"
+#include "synth_targets.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/perception_stages.hpp"
 #include "unstack/pipeline/plan_stage.hpp"
@@ -42,21 +43,6 @@ int gt_label_of(const Segmentation& seg, const LabelImage& gt, std::uint16_t id)
   return best;
 }
 
-// A target present all along, not moved, with the most objects resting on it.
-int pick_target(const synth::SceneSequence& seq) {
-  std::vector<int> touched;
-  for (const auto& e : seq.events) touched.push_back(e.object);
-  int best = 0;
-  std::size_t most = 0;
-  const synth::Scene s0 = seq.at(0);
-  for (const auto& o : s0.objects) {
-    if (!o.present || o.structure != synth::StructureClass::kGraspable) continue;
-    if (std::find(touched.begin(), touched.end(), o.id) != touched.end()) continue;
-    const auto p = synth::support_plan(s0.active_links(), o.id);
-    if (best == 0 || p.dependents.size() > most) best = o.id, most = p.dependents.size();
-  }
-  return best;
-}
 
 struct RunOut {
   RunResult result;
@@ -98,7 +84,7 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
   std::vector<Frame> frames;
   for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
   const auto& seq = rec.sequence();
-  const int target = pick_target(seq);
+  const int target = testing::most_loaded_untouched_object(seq);
   ASSERT_NE(target, 0);
 
   const RunOut seq_run = run_sequence(rec, frames, target, RunnerKind::kSequential);
