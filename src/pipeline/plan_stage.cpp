@@ -124,6 +124,7 @@ struct PlanStage::State {
   std::shared_ptr<const std::map<std::uint16_t, RegionStructure>> structure_out;
   std::shared_ptr<const plan::FramePlan> plan;
   std::shared_ptr<const Segmentation> planned_segmentation;
+  std::shared_ptr<const Segmentation> classified_segmentation;  // the structure classes' one
   std::vector<std::uint16_t> planned_target;
 };
 
@@ -155,7 +156,8 @@ void PlanStage::process(FrameContext& ctx) {
   if (!seg.segmentation || !seg.depth) return keep("no-scene");
 
   const bool new_scene = seg.segmentation != st.planned_segmentation;
-  if (new_scene) {
+  if (seg.segmentation != st.classified_segmentation) {
+    st.classified_segmentation = seg.segmentation;
     // Structure classes of the regions of a new segmentation.
     st.structure.clear();
     const RgbImage rgb = ctx.frame().rgb() ? *ctx.frame().rgb()
@@ -234,8 +236,17 @@ void PlanStage::process(FrameContext& ctx) {
     }
   }
   CachedClassifier cached(*base, labels, versions, st.pairs, st.cache);
-  auto plan = std::make_shared<const plan::FramePlan>(
-      plan::plan_scene(scene, target_id, cached, config_.options));
+  std::shared_ptr<const plan::FramePlan> plan;
+  try {
+    plan = std::make_shared<const plan::FramePlan>(
+        plan::plan_scene(scene, target_id, cached, config_.options));
+  } catch (const plan::PlanError& e) {
+    // This frame cannot be planned (e.g. the target's region has no depth): say so, keep the
+    // plan in force and the stream running.
+    ctx.event()["plan_error"] = e.what();
+    ctx.count("plan_errors");
+    return keep("error");
+  }
   ctx.count("cache_hits", cached.hits_);
   ctx.count("classifier_calls", cached.misses_);
   st.plan = plan;

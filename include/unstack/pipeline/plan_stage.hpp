@@ -67,7 +67,8 @@ struct PairCacheStats {
 /// Stateful. Without a target stage in the pipeline it plans nothing and reports the regions'
 /// structure classes only. Event fields: "structure" (per region id), "plan" (N.plan.json form,
 /// on frames that re-planned), "order" (the order in force, every frame), "plan_state"
-/// ("new", "kept", "target-lost", "no-target", "no-scene").
+/// ("new", "kept", "target-lost", "no-target", "no-scene", "error" with "plan_error": a frame
+/// that cannot be planned keeps the plan in force and the stream running).
 class PlanStage {
  public:
   static constexpr bool kStateful = true;
