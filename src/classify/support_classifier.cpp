@@ -26,22 +26,6 @@ constexpr int kVersion = 1;
 using Mat = Eigen::MatrixXd;
 using Vec = Eigen::VectorXd;
 
-support::StructureClass to_support(StructureClass c) {
-  switch (c) {
-    case StructureClass::kFloor:
-      return support::StructureClass::kFloor;
-    case StructureClass::kWall:
-      return support::StructureClass::kWall;
-    case StructureClass::kFurniture:
-      return support::StructureClass::kFurniture;
-    case StructureClass::kGraspable:
-      return support::StructureClass::kGraspable;
-    case StructureClass::kOther:
-      break;
-  }
-  return support::StructureClass::kOther;
-}
-
 std::vector<std::string> support_class_names() {
   std::vector<std::string> out;
   for (int k = 0; k < static_cast<int>(kSupportClassCount); ++k) {
@@ -67,6 +51,22 @@ cv::Mat to_cv(const Mat& m) {
 }
 
 }  // namespace
+
+support::StructureClass to_support(StructureClass c) {
+  switch (c) {
+    case StructureClass::kFloor:
+      return support::StructureClass::kFloor;
+    case StructureClass::kWall:
+      return support::StructureClass::kWall;
+    case StructureClass::kFurniture:
+      return support::StructureClass::kFurniture;
+    case StructureClass::kGraspable:
+      return support::StructureClass::kGraspable;
+    case StructureClass::kOther:
+      break;
+  }
+  return support::StructureClass::kOther;
+}
 
 void SupportSamples::append(const SupportSamples& other) {
   features.insert(features.end(), other.features.begin(), other.features.end());

@@ -78,22 +78,6 @@ Segmentation merge_regions(const Segmentation& seg, const std::vector<std::uint1
   return out;
 }
 
-support::StructureClass to_scene_class(StructureClass c) {
-  switch (c) {
-    case StructureClass::kFloor:
-      return support::StructureClass::kFloor;
-    case StructureClass::kWall:
-      return support::StructureClass::kWall;
-    case StructureClass::kFurniture:
-      return support::StructureClass::kFurniture;
-    case StructureClass::kGraspable:
-      return support::StructureClass::kGraspable;
-    case StructureClass::kOther:
-      break;
-  }
-  return support::StructureClass::kOther;
-}
-
 }  // namespace
 
 std::string_view to_string(SupportModelKind kind) noexcept {
@@ -207,7 +191,7 @@ void PlanStage::process(FrameContext& ctx) {
   for (support::RegionId i = 0; i < scene.size(); ++i) {
     auto& r = scene.regions[i];
     if (const auto sc = st.structure.find(r.label); sc != st.structure.end()) {
-      r.structure = to_scene_class(sc->second.cls);
+      r.structure = classify::to_support(sc->second.cls);
     }
     if (r.label == target_id) r.structure = support::StructureClass::kGraspable;
     labels.push_back(r.label);

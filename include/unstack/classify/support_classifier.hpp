@@ -105,4 +105,8 @@ class LearnedSupportClassifier final : public support::PairClassifier {
 /// config/models/support.yml of the source tree, or $UNSTACK_MODELS/support.yml.
 [[nodiscard]] std::filesystem::path default_support_model();
 
+/// A predicted structure class (core/structure.hpp) as the support scene's class
+/// (support::StructureClass, which adds kUnknown).
+[[nodiscard]] support::StructureClass to_support(StructureClass c);
+
 }  // namespace unstack::classify
