@@ -1,0 +1,61 @@
+// The offline depth quality reference: Levin-style colorization fill (Levin, Lischinski, Weiss,
+// "Colorization using optimization", SIGGRAPH 2004), as the NYU Depth v2 toolbox's
+// fill_depth_colorization.m applies it to Kinect depth.
+//
+// Every pixel r gets weights to its 3x3 neighbours s (window radius 1) from the grey image g
+// (0..1, Rec. 601 luma as MATLAB's rgb2gray): w_rs = exp(-(g_s - g_r)^2 / sigma_r), normalised to
+// sum 1, where sigma_r = 0.6 * the grey variance over the window, at least -min_s (g_s - g_r)^2 /
+// ln 0.01 and at least 2e-6 (the toolbox's constants). The filled depth minimises Levin's energy
+//   J(x) = sum_r (x_r - sum_s w_rs x_s)^2
+// with the valid pixels held at their input depth. That is the toolbox's "known pixels get a large
+// weight" in the limit of an infinite weight: the valid pixels are returned bit for bit and the
+// system is solved only for the holes, A_u^T A_u x_u = -A_u^T A_k d_k (A_u, A_k: the columns of
+// the holes and of the valid pixels), symmetric positive definite whenever at least one pixel is
+// valid. docs/DEPTH.md has its cost at VGA and its errors against exact depth.
+//
+// Depth in metres on the RGB grid, 0 = no reading. Not real-time (hundreds of milliseconds at VGA):
+// an offline reference, not a pipeline stage.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "unstack/core/image.hpp"
+
+namespace unstack {
+
+enum class ColorizationSolver : std::uint8_t {
+  kConjugateGradient,  ///< Eigen ConjugateGradient, incomplete-Cholesky preconditioner
+  kSimplicialLdlt,     ///< Eigen SimplicialLDLT (direct, AMD ordering)
+};
+
+[[nodiscard]] std::string to_string(ColorizationSolver solver);
+/// Parses "cg" or "ldlt"; throws std::invalid_argument otherwise.
+[[nodiscard]] ColorizationSolver parse_colorization_solver(const std::string& name);
+
+struct ColorizationConfig {
+  ColorizationSolver solver = ColorizationSolver::kSimplicialLdlt;
+  double cg_tolerance = 1e-6;   ///< relative residual at which conjugate gradient stops
+  int cg_max_iterations = 2000;
+};
+
+struct ColorizationStats {
+  std::size_t unknowns = 0;  ///< hole pixels solved for
+  std::size_t nonzeros = 0;  ///< non-zeros of A_u^T A_u
+  int iterations = 0;        ///< conjugate gradient iterations (0 for the direct solver)
+  double residual = 0;       ///< conjugate gradient's estimated relative residual
+  double assemble_ms = 0;    ///< building the system
+  double solve_ms = 0;       ///< factorising and solving it
+};
+
+/// Fills every hole (0) of `depth` by the colorization energy above, guided by `rgb`. Valid pixels
+/// keep their value exactly. Throws std::invalid_argument when `depth` is empty or the sizes
+/// differ; when no pixel is valid there is nothing to propagate and the result is all 0. Throws
+/// std::runtime_error when the solver fails (conjugate gradient not converged within
+/// cg_max_iterations, or a singular factorisation).
+[[nodiscard]] DepthImage colorization_fill(const DepthImage& depth, const RgbImage& rgb,
+                                           const ColorizationConfig& config = {},
+                                           ColorizationStats* stats = nullptr);
+
+}  // namespace unstack
