@@ -6,7 +6,7 @@ target_include_directories(unstack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(unstack PRIVATE unstack_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                       unstack_core unstack_geometry unstack_io unstack_drivers
                       unstack_driver_fakenect)
-foreach(optional_module IN ITEMS unstack_support unstack_synth unstack_segment unstack_classify
+foreach(optional_module IN ITEMS unstack_support unstack_synth unstack_depth unstack_segment unstack_classify
                                  unstack_track unstack_pipeline unstack_driver_freenect
                                  unstack_viz)
   if(TARGET ${optional_module})

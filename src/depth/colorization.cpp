@@ -207,9 +207,18 @@ DepthImage colorization_fill(const DepthImage& depth, const RgbImage& rgb,
     }
   }
   st.solve_ms = now_ms() - t1;
+  // The least-squares energy has no maximum principle: far from the data the solution can
+  // overshoot. Clamp to the range of the valid input depth.
+  float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (col[i] == kKnown) {
+      lo = std::min(lo, d[i]);
+      hi = std::max(hi, d[i]);
+    }
+  }
   for (std::int32_t a = 0; a < unknowns; ++a) {
     out[static_cast<std::size_t>(pixel_of[static_cast<std::size_t>(a)])] =
-        static_cast<float>(std::max(0.0, sol[a]));
+        std::clamp(static_cast<float>(sol[a]), lo, hi);
   }
   return DepthImage(w, h, std::move(out));
 }

@@ -50,7 +50,8 @@ struct ColorizationStats {
 };
 
 /// Fills every hole (0) of `depth` by the colorization energy above, guided by `rgb`. Valid pixels
-/// keep their value exactly. Throws std::invalid_argument when `depth` is empty or the sizes
+/// keep their value exactly; filled values are clamped to the range of the valid input depth (the
+/// least-squares energy can overshoot far from the data). Throws std::invalid_argument when `depth` is empty or the sizes
 /// differ; when no pixel is valid there is nothing to propagate and the result is all 0. Throws
 /// std::runtime_error when the solver fails (conjugate gradient not converged within
 /// cg_max_iterations, or a singular factorisation).
