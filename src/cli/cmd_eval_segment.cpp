@@ -1,6 +1,10 @@
-// unstack eval-segment SOURCE: scores the segmenter and PCL's pipelines against the instance
-// labels of a labelled recording (OSD convention, unstack/segment/evaluation.hpp), per category
-// and overall, with the time each method took. docs/SEGMENTATION.md describes the figures.
+// unstack eval-segment SOURCE...: scores the segmenter and PCL's pipelines against the instance
+// labels of labelled recordings (OSD convention, unstack/segment/evaluation.hpp), per category
+// and overall, with the time each method took. docs/SEGMENTATION.md describes the figures; with
+// several sources (or --synth-test N) the figures are pooled over all their objects
+// (docs/DEPTH.md has the synthetic test split). Synthetic labels (object ids) are mapped to the OSD
+// convention first: a graspable object k gets 10 (k + 1), the floor, walls, table and hand 1
+// (not scored), so the same scorer serves both.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,12 +19,21 @@
 #include "unstack/segment/evaluation.hpp"
 #include "unstack/segment/pcl_baselines.hpp"
 #include "unstack/segment/segmentation.hpp"
+#include "unstack/synth/recording.hpp"
 
 namespace unstack::cli {
 namespace {
 
+class UsageError : public Error {
+ public:
+  using Error::Error;
+  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
+};
+
 struct EvalOptions {
-  SourceOptions source;
+  std::vector<std::string> sources;
+  std::string calibration;
+  int synth_test = 0;
   std::vector<std::size_t> frames;
   bool pcl = true;
   std::string json;
@@ -87,16 +100,49 @@ double now_ms() {
       .count();
 }
 
-int run_eval(const EvalOptions& o) {
-  auto rec = open_source(o.source);
-  if (!rec->info().has_labels) {
-    throw InputError(rec->info().location, "the recording has no instance labels to score against");
+/// Synthetic instance labels (object ids) in the OSD convention, and each scored object's
+/// categories: its kind (box, book, can, bowl, tray, plate) and "stacked" when it rests on, or
+/// carries, another graspable object.
+LabelImage synth_truth(const LabelImage& ids, const synth::Scene& scene,
+                       std::map<std::uint16_t, std::vector<std::string>>& categories) {
+  std::vector<std::uint16_t> t(ids.size(), 0);
+  auto scored = [&](int id) {
+    if (id < 1 || id > static_cast<int>(scene.objects.size())) return false;
+    const synth::SceneObject& ob = scene.object(id);
+    return ob.structure == StructureClass::kGraspable && ob.kind != synth::ObjectKind::kHand;
+  };
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const int id = ids.data()[i];
+    if (id == 0) continue;
+    t[i] = scored(id) ? static_cast<std::uint16_t>(10 * (id + 1)) : std::uint16_t{1};
   }
-  SegmenterConfig config;
-  config.depth.filter = parse_depth_filter(o.filter);
-  for (const std::string& kv : o.set) apply_setting(config, kv);
-  const Segmenter segmenter(rec->info().calibration, config);
-  const DepthStage raw_stage(rec->info().calibration, DepthStageConfig{DepthFilter::kNone});
+  for (const synth::SceneObject& ob : scene.objects) {
+    if (!scored(ob.id)) continue;
+    auto& c = categories[static_cast<std::uint16_t>(ob.id + 1)];
+    c.emplace_back(synth::to_string(ob.kind));
+    for (const synth::SupportLink& l : scene.active_links()) {
+      if (l.type != synth::SupportType::kBelow) continue;
+      if ((l.supported == ob.id && scored(l.supporter)) ||
+          (l.supporter == ob.id && scored(l.supported))) {
+        c.emplace_back("stacked");
+        break;
+      }
+    }
+  }
+  return LabelImage(ids.width(), ids.height(), std::move(t));
+}
+
+std::vector<std::string> expand_sources(const EvalOptions& o) {
+  std::vector<std::string> s = o.sources;
+  for (int k = 0; k < o.synth_test; ++k) s.push_back("synth:" + std::to_string(10 * k + 9));
+  return s;
+}
+
+int run_eval(const EvalOptions& o) {
+  const std::vector<std::string> sources = expand_sources(o);
+  if (sources.empty()) {
+    throw UsageError("eval-segment: no source: give SOURCE... or --synth-test N");
+  }
   std::vector<std::string> methods = {"unstack"};
   if (o.pcl) {
     methods.emplace_back("pcl-planes-occ");
@@ -106,59 +152,98 @@ int run_eval(const EvalOptions& o) {
   std::map<std::string, std::map<std::string, std::vector<ObjectScore>>> scores;
   std::map<std::string, double> time_ms;
   nlohmann::json per_frame = nlohmann::json::array();
-  std::vector<std::size_t> frames = o.frames;
-  if (frames.empty()) {
-    for (std::size_t i = 0; i < rec->size(); ++i) frames.push_back(i);
+  nlohmann::json locations = nlohmann::json::array();
+  std::vector<std::unique_ptr<Recording>> recs;
+  std::size_t total = 0;
+  for (const std::string& src : sources) {
+    recs.push_back(open_source(SourceOptions{src, o.calibration}));
+    if (!recs.back()->info().has_labels) {
+      throw InputError(recs.back()->info().location,
+                       "the recording has no instance labels to score against");
+    }
+    locations.push_back(recs.back()->info().location);
+    total += o.frames.empty() ? recs.back()->size() : o.frames.size();
   }
   install_interrupt_handlers();
-  Progress progress("eval-segment", frames.size());
+  Progress progress("eval-segment", total);
   std::size_t done = 0;
-  for (std::size_t idx : frames) {
-    if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
-    progress.update(done++);
-    rec->seek(idx);
-    const auto f = rec->next();
-    if (!f || !f->labels()) continue;
-    const int scene = scene_number(*f);
-    const std::string cat = osd_learn_category(scene);
-    const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
-    nlohmann::json jf;
-    jf["scene"] = scene;
-    jf["category"] = cat;
-    for (const std::string& m : methods) {
-      const double t0 = now_ms();
-      LabelImage labels;
-      if (m == "unstack") {
-        labels = segmenter.segment(*f).labels;
-      } else {
-        // The peers get the raw registered depth as an organised cloud, as PCL users would.
-        const DepthStageResult raw = raw_stage.process(*f);
-        labels = m == "pcl-planes-occ" ? pcl_planes_connected_components(raw.cloud, rgb)
-                                       : pcl_supervoxel_lccp(raw.cloud, rgb);
-      }
-      const double dt = now_ms() - t0;
-      time_ms[m] += dt;
-      const auto s = score_osd_objects(*f->labels(), labels);
-      auto& all = scores[m][cat];
-      all.insert(all.end(), s.begin(), s.end());
-      auto& overall = scores[m]["overall"];
-      overall.insert(overall.end(), s.begin(), s.end());
-      const ScoreSummary sum = summarise(s);
-      jf[m] = {{"mean_iou", sum.mean_iou}, {"objects", sum.objects}, {"iou50", sum.iou50},
-               {"over", sum.over},         {"under", sum.under},     {"ms", dt}};
+  for (std::size_t si = 0; si < recs.size(); ++si) {
+    Recording& rec = *recs[si];
+    const auto* synth_rec = dynamic_cast<const synth::SynthRecording*>(&rec);
+    SegmenterConfig config;
+    config.depth.filter = parse_depth_filter(o.filter);
+    for (const std::string& kv : o.set) apply_setting(config, kv);
+    const Segmenter segmenter(rec.info().calibration, config);
+    const DepthStage raw_stage(rec.info().calibration, DepthStageConfig{DepthFilter::kNone});
+    std::vector<std::size_t> frames = o.frames;
+    if (frames.empty()) {
+      for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(i);
     }
-    per_frame.push_back(jf);
+    for (std::size_t idx : frames) {
+      if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
+      progress.update(done++);
+      if (idx >= rec.size()) {
+        throw InputError(rec.info().location, "--frames: no frame " + std::to_string(idx) +
+                                                  " (the recording has " +
+                                                  std::to_string(rec.size()) + ")");
+      }
+      rec.seek(idx);
+      const auto f = rec.next();
+      if (!f || !f->labels()) continue;
+      const int scene = scene_number(*f);
+      // Categories: OSD by scene number; synthetic per object (kind, stacked).
+      std::string cat = synth_rec ? "synth" : osd_learn_category(scene);
+      std::map<std::uint16_t, std::vector<std::string>> object_categories;
+      const LabelImage truth =
+          synth_rec ? synth_truth(*f->labels(), synth_rec->sequence().at(static_cast<int>(idx)),
+                                  object_categories)
+                    : *f->labels();
+      const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
+      nlohmann::json jf;
+      if (recs.size() > 1) jf["source"] = rec.info().location;
+      jf["scene"] = scene;
+      jf["category"] = cat;
+      for (const std::string& m : methods) {
+        const double t0 = now_ms();
+        LabelImage labels;
+        if (m == "unstack") {
+          labels = segmenter.segment(*f).labels;
+        } else {
+          // The peers get the raw registered depth as an organised cloud, as PCL users would.
+          const DepthStageResult raw = raw_stage.process(*f);
+          labels = m == "pcl-planes-occ" ? pcl_planes_connected_components(raw.cloud, rgb)
+                                         : pcl_supervoxel_lccp(raw.cloud, rgb);
+        }
+        const double dt = now_ms() - t0;
+        time_ms[m] += dt;
+        const auto s = score_osd_objects(truth, labels);
+        for (const ObjectScore& os : s) {
+          if (synth_rec) {
+            for (const std::string& c : object_categories[os.object]) scores[m][c].push_back(os);
+          } else {
+            scores[m][cat].push_back(os);
+          }
+          scores[m]["overall"].push_back(os);
+        }
+        const ScoreSummary sum = summarise(s);
+        jf[m] = {{"mean_iou", sum.mean_iou}, {"objects", sum.objects}, {"iou50", sum.iou50},
+                 {"over", sum.over},         {"under", sum.under},     {"ms", dt}};
+      }
+      per_frame.push_back(jf);
+    }
   }
   progress.finish();
   nlohmann::json j;
-  j["source"] = rec->info().location;
+  j["source"] = locations.size() == 1 ? locations[0] : nlohmann::json(locations);
+  if (locations.size() > 1) j["sources"] = locations;
   j["frames"] = per_frame.size();
   j["depth_filter"] = o.filter;
   std::printf("%-20s %-10s %7s %8s %7s %7s %7s %7s %9s\n", "method", "category", "objects",
               "meanIoU", "IoU>=.5", "IoU>=.8", "over", "under", "ms/frame");
   for (const std::string& m : methods) {
     for (const std::string cat :
-         {"boxes", "stacked", "occluded", "cylinders", "other", "overall"}) {
+         {"boxes", "stacked", "occluded", "cylinders", "other", "box", "book", "can", "bowl",
+          "tray", "plate", "overall"}) {
       const auto it = scores[m].find(cat);
       if (it == scores[m].end()) continue;
       const ScoreSummary s = summarise(it->second);
@@ -187,8 +272,16 @@ const bool eval_segment_registered = register_command(
     {"eval-segment", "Score segmentation (ours and PCL's) against instance labels",
      [](CLI::App& app) {
        auto o = std::make_shared<EvalOptions>();
-       add_source_options(app, o->source);
-       app.add_option("--frames", o->frames, "Frame indices to score (default: all)");
+       app.add_option("sources", o->sources,
+                      "Labelled recordings (OSD .pcd folder or file, synth:SEED...), one or more: "
+                      "the figures are pooled over all of them");
+       app.add_option("--calibration", o->calibration,
+                      "Calibration YAML replacing the sources' own (config/calibration/*.yaml)")
+           ->check(CLI::ExistingFile);
+       app.add_option("--synth-test", o->synth_test,
+                      "Also the first N seeds of the synthetic test split (synth:9, 19, 29, ...)")
+           ->check(CLI::NonNegativeNumber);
+       app.add_option("--frames", o->frames, "Frame indices to score in every source (default: all)");
        app.add_flag("--pcl,!--no-pcl", o->pcl, "Also run PCL's pipelines (default on)");
        app.add_option("--json", o->json, "Write the figures as JSON to this file");
        app.add_option("--depth-filter", o->filter,

@@ -68,3 +68,53 @@ TEST(CmdEvalDepth, ExitCodes) {
 
 }  // namespace
 }  // namespace unstack
+
+namespace unstack {
+namespace {
+
+// Several synthetic sources pooled: synthetic object ids are mapped to the OSD convention, the
+// summary counts every scored object of every frame, and the per-object categories appear.
+TEST(CmdEvalSegmentSynth, PoolsSeveralSyntheticSources) {
+  testing::TempDir dir;
+  const auto r = testing::run_unstack(
+      "eval-segment synth:9 synth:19 --no-pcl --json " + (dir / "s.json").string(), 300);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = read_json(dir / "s.json");
+  EXPECT_EQ(j["frames"], 2);
+  ASSERT_EQ(j["sources"].size(), 2u);
+  EXPECT_EQ(j["sources"][0], "synth:9:mixed:1");
+  int objects = 0;
+  for (const auto& f : j["per_frame"]) {
+    EXPECT_TRUE(f.contains("source"));
+    objects += f["unstack"]["objects"].get<int>();
+  }
+  const auto& s = j["summary"]["unstack"];
+  EXPECT_EQ(s["overall"]["objects"].get<int>(), objects);
+  EXPECT_GE(objects, 6);  // each mixed scene has several graspable objects in view
+  EXPECT_TRUE(s.contains("box"));
+  EXPECT_GT(s["overall"]["mean_iou"].get<double>(), 0.5);
+  // --synth-test 2 is the same two seeds.
+  const auto r2 = testing::run_unstack(
+      "eval-segment --synth-test 2 --no-pcl --json " + (dir / "t.json").string(), 300);
+  ASSERT_EQ(r2.exit_code, 0) << r2.output;
+  const nlohmann::json t = read_json(dir / "t.json");
+  EXPECT_EQ(t["sources"], j["sources"]);
+  EXPECT_EQ(t["summary"]["unstack"]["overall"], s["overall"]);
+}
+
+// One source keeps the single-source JSON: "source" is that recording's location.
+TEST(CmdEvalSegmentSynth, OneSourceKeepsTheSingleSourceFormat) {
+  testing::TempDir dir;
+  const auto r = testing::run_unstack(
+      "eval-segment synth:29 --no-pcl --json " + (dir / "s.json").string(), 300);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = read_json(dir / "s.json");
+  EXPECT_EQ(j["source"], "synth:29:mixed:1");
+  EXPECT_FALSE(j.contains("sources"));
+  EXPECT_FALSE(j["per_frame"][0].contains("source"));
+  EXPECT_EQ(testing::run_unstack("eval-segment").exit_code, 2);
+  EXPECT_EQ(testing::run_unstack("eval-segment synth:9 /nonexistent/x.pcd").exit_code, 3);
+}
+
+}  // namespace
+}  // namespace unstack
