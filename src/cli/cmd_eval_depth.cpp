@@ -98,21 +98,20 @@ int bin_of(double z) { return std::min(kBins - 1, static_cast<int>(z)); }
 struct Acc {
   std::size_t pixels = 0;  ///< pixels with exact depth in this cell
   std::size_t scored = 0;  ///< ... that the method gave a depth
+  std::size_t bad = 0;      ///< ... wrong by more than max(1 cm, 3 sigma_z)
   double abs = 0, sq = 0;
-  void add(double e) {
+  void add(double e, double tol) {
     ++scored;
     abs += std::abs(e);
     sq += e * e;
-  }
-  void merge(const Acc& o) {
-    pixels += o.pixels;
-    scored += o.scored;
-    abs += o.abs;
-    sq += o.sq;
+    if (std::abs(e) > tol) ++bad;
   }
   [[nodiscard]] double mae_mm() const { return scored ? 1000.0 * abs / scored : 0.0; }
   [[nodiscard]] double rmse_mm() const {
     return scored ? 1000.0 * std::sqrt(sq / static_cast<double>(scored)) : 0.0;
+  }
+  [[nodiscard]] double bad_share() const {
+    return scored ? static_cast<double>(bad) / static_cast<double>(scored) : 0.0;
   }
   [[nodiscard]] double coverage() const {
     return pixels ? static_cast<double>(scored) / static_cast<double>(pixels) : 0.0;
@@ -225,12 +224,12 @@ void score(const DepthImage& out, const DepthImage& input, const ExactFrame& exa
       }
       if (!(zo[i] > 0)) continue;
       const double e = zo[i] - z;
+      const double tol = std::max(0.01, 3.0 * kinect_sigma_z(z));
       for (int reg : {region, all}) {
-        for (int bb : {b, kBins}) fig.cells[static_cast<std::size_t>(reg)][static_cast<std::size_t>(bb)].add(e);
+        for (int bb : {b, kBins}) fig.cells[static_cast<std::size_t>(reg)][static_cast<std::size_t>(bb)].add(e, tol);
       }
       if (region != 1) continue;  // invented depth: counted on the seen holes
       ++fig.filled;
-      const double tol = std::max(0.01, 3.0 * kinect_sigma_z(z));
       if (std::abs(e) <= tol) continue;
       // A wrong fill near a boundary: at another object's exact depth, or at neither side's.
       bool boundary = false, other = false;
@@ -299,6 +298,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
   Progress progress("eval-depth", total);
   std::size_t done = 0;
   nlohmann::json jsources = nlohmann::json::array();
+  std::size_t agree = 0, compared = 0;
   for (std::size_t si = 0; si < specs.size(); ++si) {
     const synth::SynthRecording rec(specs[si]);
     jsources.push_back(rec.info().location);
@@ -326,6 +326,12 @@ int run_eval_depth(const EvalDepthOptions& o) {
         throw InputError(sources[si], "exact depth and registered depth differ in size",
                          static_cast<std::int64_t>(fi));
       }
+      // The exact render's labels against the frame's own (RGB-grid) labels: a check that the
+      // exact depth is of the same surfaces, pixel for pixel.
+      for (std::size_t i = 0; i < input.size(); ++i) {
+        agree += exact.labels.data()[i] == rf.labels.data()[i] ? 1 : 0;
+      }
+      compared += input.size();
       std::vector<std::uint8_t> boundary(input.size(), 0);
       const int w = input.width(), h = input.height();
       const std::uint16_t* lab = exact.labels.data();
@@ -370,12 +376,14 @@ int run_eval_depth(const EvalDepthOptions& o) {
   // Table: per method and region, coverage and MAE / RMSE (mm) per distance bin.
   std::printf("%-17s %-6s %6s", "method", "region", "cover");
   for (const char* b : kBinNames) std::printf(" %15s", (std::string("MAE/RMSE ") + b).c_str());
-  std::printf("\n");
+  std::printf(" %6s\n", "bad");
   nlohmann::json j;
   j["sources"] = jsources;
   j["frames"] = total;
   j["edge_radius_px"] = kEdgeRadius;
   j["colorization_solver"] = o.solver;
+  j["exact_label_agreement"] =
+      compared ? static_cast<double>(agree) / static_cast<double>(compared) : 0.0;
   for (const std::string& m : methods) {
     const MethodFigures& fg = figs[m];
     for (std::size_t r = 0; r < kRegions.size(); ++r) {
@@ -386,10 +394,10 @@ int run_eval_depth(const EvalDepthOptions& o) {
         std::snprintf(cell, sizeof cell, "%.1f/%.1f", a.mae_mm(), a.rmse_mm());
         std::printf(" %15s", a.scored ? cell : "-");
         j["methods"][m]["regions"][kRegions[r]][kBinNames[b]] = {
-            {"pixels", a.pixels},     {"scored", a.scored},     {"coverage", a.coverage()},
-            {"mae_mm", a.mae_mm()},   {"rmse_mm", a.rmse_mm()}};
+            {"pixels", a.pixels},   {"scored", a.scored},   {"coverage", a.coverage()},
+            {"mae_mm", a.mae_mm()}, {"rmse_mm", a.rmse_mm()}, {"bad_share", a.bad_share()}};
       }
-      std::printf("\n");
+      std::printf(" %6.3f\n", fg.cells[r][kBins].bad_share());
     }
   }
   std::printf("\n%-17s %10s %10s %10s %10s %9s %9s\n", "method", "filled", "invented", "other-side",
@@ -446,9 +454,12 @@ const bool eval_depth_registered = register_command(
                       "(depth as grey, 0.4 m black to 4 m white, no depth red)");
        app.footer(
            app.get_footer() + "\n\n"
-           "Regions: hole = no reading in the noisy input; edge = valid input within 3 px of an\n"
-           "instance boundary; other = the rest. invented = share of filled holes that lie within\n"
-           "5 px of a boundary and are wrong by more than max(1 cm, 3 sigma_z): at the other\n"
+           "Regions: hole = no reading in the noisy input (seen: a noise-free sensor reads it);\n"
+           "unseen = a hole no reading can reach (outside the IR view, registration gap); edge =\n"
+           "valid input within 3 px of an instance boundary; other = the rest; all = edge + hole +\n"
+           "other. cover = share given a depth; bad = share of those wrong by more than\n"
+           "max(1 cm, 3 sigma_z). invented = share of filled holes that lie within\n"
+           "5 px of a boundary and are bad: at the other\n"
            "object's depth (other-side) or at neither side's (between). Time: the filter alone.");
        return [o] { return run_eval_depth(*o); };
      }});

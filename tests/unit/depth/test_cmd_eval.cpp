@@ -26,6 +26,8 @@ TEST(CmdEvalDepth, ScoresFiltersAndColorizationAgainstExactDepth) {
   EXPECT_NE(r.output.find("colorization"), std::string::npos) << r.output;
   const nlohmann::json j = read_json(dir / "d.json");
   EXPECT_EQ(j["frames"], 1);
+  // The exact render sees the same surfaces as the frame's RGB-grid labels.
+  EXPECT_GT(j["exact_label_agreement"].get<double>(), 0.98);
   const auto& m = j["methods"];
   for (const char* k : {"none", "domain-transform", "colorization"}) ASSERT_TRUE(m.contains(k)) << k;
   const auto& none = m["none"]["regions"];
