@@ -89,8 +89,11 @@ const std::array<const char*, kBins + 1> kBinNames = {"<1m", "1-2m", "2-3m", ">3
 /// Regions (disjoint but the last): seen pixels (a noise-free sensor would give them a depth) that
 /// are holes in the input, valid at an edge, valid elsewhere; unseen pixels (outside the IR
 /// camera's view or in a registration gap: no sensor reading can land there); "all" = the seen ones.
-const std::array<const char*, 5> kRegions = {"edge", "hole", "other", "unseen", "all"};
+/// "hole-rt": the seen holes that the pipeline's default depth stage fills, so that every method
+/// is compared on the same pixels.
+const std::array<const char*, 6> kRegions = {"edge", "hole", "other", "unseen", "all", "hole-rt"};
 constexpr int kAllRegion = 4;
+constexpr int kRtHoleRegion = 5;
 constexpr int kUnseenRegion = 3;
 
 int bin_of(double z) { return std::min(kBins - 1, static_cast<int>(z)); }
@@ -119,7 +122,7 @@ struct Acc {
 };
 
 struct MethodFigures {
-  std::array<std::array<Acc, kBins + 1>, 5> cells{};  ///< [region][bin]
+  std::array<std::array<Acc, kBins + 1>, 6> cells{};  ///< [region][bin]
   std::size_t filled = 0;            ///< input holes the method gave a depth
   std::size_t other_side = 0;        ///< ... near a boundary, wrong, at the other object's depth
   std::size_t between = 0;           ///< ... near a boundary, wrong, at neither side's depth
@@ -203,7 +206,7 @@ class ExactRenderer {
 /// Scores one method's output on one frame.
 void score(const DepthImage& out, const DepthImage& input, const ExactFrame& exact,
            const std::vector<std::uint8_t>& near_edge, const DepthImage& reachable,
-           MethodFigures& fig) {
+           const DepthImage& realtime, MethodFigures& fig) {
   const int w = out.width(), h = out.height();
   const float* zo = out.data();
   const float* zi = input.data();
@@ -218,14 +221,19 @@ void score(const DepthImage& out, const DepthImage& input, const ExactFrame& exa
       const bool unseen = hole && !(reachable.data()[i] > 0);
       const int region = unseen ? kUnseenRegion : hole ? 1 : (near_edge[i] ? 0 : 2);
       const int all = unseen ? kUnseenRegion : kAllRegion;
+      // A third cell for the seen holes the real-time stage fills.
+      const int rt = region == 1 && realtime.data()[i] > 0 ? kRtHoleRegion : all;
       const int b = bin_of(z);
-      for (int reg : {region, all}) {
-        for (int bb : {b, kBins}) ++fig.cells[static_cast<std::size_t>(reg)][static_cast<std::size_t>(bb)].pixels;
+      std::array<int, 3> regs = {region, all, rt};
+      const int nregs = rt == all ? 2 : 3;
+      for (int k = 0; k < nregs; ++k) {
+        for (int bb : {b, kBins}) ++fig.cells[static_cast<std::size_t>(regs[static_cast<std::size_t>(k)])][static_cast<std::size_t>(bb)].pixels;
       }
       if (!(zo[i] > 0)) continue;
       const double e = zo[i] - z;
       const double tol = std::max(0.01, 3.0 * kinect_sigma_z(z));
-      for (int reg : {region, all}) {
+      for (int k = 0; k < nregs; ++k) {
+        const int reg = regs[static_cast<std::size_t>(k)];
         for (int bb : {b, kBins}) fig.cells[static_cast<std::size_t>(reg)][static_cast<std::size_t>(bb)].add(e, tol);
       }
       if (region != 1) continue;  // invented depth: counted on the seen holes
@@ -306,6 +314,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
     const ExactRenderer exact_renderer(calib);
     const DisparityConverter converter(calib.disparity);
     const DepthRegistrar registrar(calib);
+    const DepthStage default_stage(calib);
     std::map<std::string, std::unique_ptr<DepthStage>> stages;
     for (const std::string& m : methods) {
       if (m == kColorization) continue;
@@ -352,6 +361,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
           if (m != kColorization) (void)stages[m]->filter(input, rgb);
         }
       }
+      const DepthImage realtime = default_stage.filter(input, rgb);
       for (const std::string& m : methods) {
         const double t0 = now_ms();
         const DepthImage out = m == kColorization ? colorization_fill(input, rgb, ccfg)
@@ -367,14 +377,14 @@ int run_eval_depth(const EvalDepthOptions& o) {
             pnm::write_p6(stem + "rgb.ppm", rgb);
           }
         }
-        score(out, input, exact, near_edge, reachable, figs[m]);
+        score(out, input, exact, near_edge, reachable, realtime, figs[m]);
       }
     }
   }
   progress.finish();
 
   // Table: per method and region, coverage and MAE / RMSE (mm) per distance bin.
-  std::printf("%-17s %-6s %6s", "method", "region", "cover");
+  std::printf("%-17s %-7s %6s", "method", "region", "cover");
   for (const char* b : kBinNames) std::printf(" %15s", (std::string("MAE/RMSE ") + b).c_str());
   std::printf(" %6s\n", "bad");
   nlohmann::json j;
@@ -387,7 +397,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
   for (const std::string& m : methods) {
     const MethodFigures& fg = figs[m];
     for (std::size_t r = 0; r < kRegions.size(); ++r) {
-      std::printf("%-17s %-6s %6.3f", m.c_str(), kRegions[r], fg.cells[r][kBins].coverage());
+      std::printf("%-17s %-7s %6.3f", m.c_str(), kRegions[r], fg.cells[r][kBins].coverage());
       for (std::size_t b = 0; b <= kBins; ++b) {
         const Acc& a = fg.cells[r][b];
         char cell[32];
@@ -457,7 +467,8 @@ const bool eval_depth_registered = register_command(
            "Regions: hole = no reading in the noisy input (seen: a noise-free sensor reads it);\n"
            "unseen = a hole no reading can reach (outside the IR view, registration gap); edge =\n"
            "valid input within 3 px of an instance boundary; other = the rest; all = edge + hole +\n"
-           "other. cover = share given a depth; bad = share of those wrong by more than\n"
+           "other; hole-rt = the seen holes the default depth stage fills (every method on the same\n"
+           "pixels). cover = share given a depth; bad = share of those wrong by more than\n"
            "max(1 cm, 3 sigma_z). invented = share of filled holes that lie within\n"
            "5 px of a boundary and are bad: at the other\n"
            "object's depth (other-side) or at neither side's (between). Time: the filter alone.");

@@ -49,6 +49,10 @@ TEST(CmdEvalDepth, ScoresFiltersAndColorizationAgainstExactDepth) {
   EXPECT_DOUBLE_EQ(col["edge"]["all"]["mae_mm"].get<double>(),
                    none["edge"]["all"]["mae_mm"].get<double>());
   EXPECT_EQ(m["colorization"]["filled"].get<int>(), col["hole"]["all"]["scored"].get<int>());
+  // hole-rt: the seen holes the default stage (domain transform) fills, so it covers them all.
+  EXPECT_GT(dt["hole-rt"]["all"]["pixels"].get<int>(), 0);
+  EXPECT_DOUBLE_EQ(dt["hole-rt"]["all"]["coverage"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(col["hole-rt"]["all"]["coverage"].get<double>(), 1.0);
   const double inv = m["colorization"]["invented_share"];
   EXPECT_GE(inv, 0.0);
   EXPECT_LE(inv, 1.0);
