@@ -224,8 +224,12 @@ void score(const DepthImage& out, const DepthImage& input, const ExactFrame& exa
       // A third cell for the seen holes the real-time stage fills.
       const int rt = region == 1 && realtime.data()[i] > 0 ? kRtHoleRegion : all;
       const int b = bin_of(z);
+      // Each pixel once in its region, once in "all" (unseen: its region is not part of it), and
+      // once in hole-rt when it is one.
       std::array<int, 3> regs = {region, all, rt};
-      const int nregs = rt == all ? 2 : 3;
+      int nregs = 1;
+      if (all != region) regs[static_cast<std::size_t>(nregs++)] = all;
+      if (rt != all) regs[static_cast<std::size_t>(nregs++)] = rt;
       for (int k = 0; k < nregs; ++k) {
         for (int bb : {b, kBins}) ++fig.cells[static_cast<std::size_t>(regs[static_cast<std::size_t>(k)])][static_cast<std::size_t>(bb)].pixels;
       }

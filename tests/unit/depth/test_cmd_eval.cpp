@@ -40,6 +40,12 @@ TEST(CmdEvalDepth, ScoresFiltersAndColorizationAgainstExactDepth) {
   EXPECT_LT(raw_mae, 8.0);
   EXPECT_GT(none["hole"]["all"]["pixels"].get<int>(), 1000);
   EXPECT_EQ(none["hole"]["all"]["scored"].get<int>(), 0);  // no filter, no filling
+  // The regions partition the VGA frame (the floor and walls leave no pixel without exact depth).
+  int pixels = 0;
+  for (const char* reg : {"edge", "hole", "other", "unseen"}) pixels += none[reg]["all"]["pixels"].get<int>();
+  EXPECT_EQ(pixels, 640 * 480);
+  EXPECT_EQ(none["all"]["all"]["pixels"].get<int>() + none["unseen"]["all"]["pixels"].get<int>(),
+            640 * 480);
   // Smoothing reduces the error of valid pixels away from edges.
   EXPECT_LT(dt["other"]["all"]["mae_mm"].get<double>(), raw_mae);
   // Colorization fills every hole, seen or not, and keeps valid pixels exactly.
