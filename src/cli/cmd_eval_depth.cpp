@@ -39,6 +39,7 @@ class UsageError : public Error {
 
 constexpr int kEdgeRadius = 3;     ///< "at an edge": within this many pixels of a label boundary
 constexpr int kInventRadius = 5;   ///< window searched for the two sides' exact depths
+constexpr int kCopyRadius = 8;     ///< window searched for a wrong reading an invented fill copies
 constexpr const char* kColorization = "colorization";
 
 struct EvalDepthOptions {
@@ -46,6 +47,7 @@ struct EvalDepthOptions {
   int synth_test = 0;
   std::string filters = "none,box,joint-bilateral,guided,fgs,domain-transform,colorization";
   std::string solver = "ldlt";
+  std::string system = "toolbox";
   double cg_tolerance = ColorizationConfig{}.cg_tolerance;
   int cg_max_iterations = ColorizationConfig{}.cg_max_iterations;
   std::string json;
@@ -126,6 +128,7 @@ struct MethodFigures {
   std::size_t filled = 0;            ///< input holes the method gave a depth
   std::size_t other_side = 0;        ///< ... near a boundary, wrong, at the other object's depth
   std::size_t between = 0;           ///< ... near a boundary, wrong, at neither side's depth
+  std::size_t copied = 0;            ///< invented fills at the depth of a wrong input reading
   std::vector<double> ms;            ///< time per frame
 };
 
@@ -256,6 +259,22 @@ void score(const DepthImage& out, const DepthImage& input, const ExactFrame& exa
       }
       if (!boundary) continue;
       ++(other ? fig.other_side : fig.between);
+      // Copied: the fill is within tolerance of a wrong reading (itself off its exact depth by
+      // more than the tolerance) within the depth stage's fill reach (8 px).
+      bool copied = false;
+      for (int yy = std::max(0, y - kCopyRadius); yy <= std::min(h - 1, y + kCopyRadius) && !copied;
+           ++yy) {
+        for (int xx = std::max(0, x - kCopyRadius); xx <= std::min(w - 1, x + kCopyRadius); ++xx) {
+          const std::size_t j = static_cast<std::size_t>(yy) * w + xx;
+          if (!(zi[j] > 0) || !(ze[j] > 0)) continue;
+          const double tj = std::max(0.01, 3.0 * kinect_sigma_z(ze[j]));
+          if (std::abs(zi[j] - ze[j]) > tj && std::abs(zo[i] - zi[j]) <= tol) {
+            copied = true;
+            break;
+          }
+        }
+      }
+      if (copied) ++fig.copied;
     }
   }
 }
@@ -290,6 +309,11 @@ int run_eval_depth(const EvalDepthOptions& o) {
   ColorizationConfig ccfg;
   ccfg.cg_tolerance = o.cg_tolerance;
   ccfg.cg_max_iterations = o.cg_max_iterations;
+  try {
+    ccfg.system = parse_colorization_system(o.system);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--colorization-system: ") + e.what());
+  }
   try {
     ccfg.solver = parse_colorization_solver(o.solver);
   } catch (const std::invalid_argument& e) {
@@ -396,6 +420,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
   j["frames"] = total;
   j["edge_radius_px"] = kEdgeRadius;
   j["colorization_solver"] = o.solver;
+  j["colorization_system"] = o.system;
   j["exact_label_agreement"] =
       compared ? static_cast<double>(agree) / static_cast<double>(compared) : 0.0;
   for (const std::string& m : methods) {
@@ -414,8 +439,8 @@ int run_eval_depth(const EvalDepthOptions& o) {
       std::printf(" %6.3f\n", fg.cells[r][kBins].bad_share());
     }
   }
-  std::printf("\n%-17s %10s %10s %10s %10s %9s %9s\n", "method", "filled", "invented", "other-side",
-              "between", "ms median", "ms mean");
+  std::printf("\n%-17s %10s %10s %10s %10s %10s %9s %9s\n", "method", "filled", "invented",
+              "other-side", "between", "copied", "ms median", "ms mean");
   for (const std::string& m : methods) {
     const MethodFigures& fg = figs[m];
     const double fd = fg.filled ? static_cast<double>(fg.filled) : 1.0;
@@ -423,13 +448,14 @@ int run_eval_depth(const EvalDepthOptions& o) {
     for (double t : fg.ms) mean += t;
     mean = fg.ms.empty() ? 0.0 : mean / static_cast<double>(fg.ms.size());
     const double inv = static_cast<double>(fg.other_side + fg.between) / fd;
-    std::printf("%-17s %10zu %10.4f %10.4f %10.4f %9.2f %9.2f\n", m.c_str(), fg.filled, inv,
-                static_cast<double>(fg.other_side) / fd, static_cast<double>(fg.between) / fd,
-                median(fg.ms), mean);
+    std::printf("%-17s %10zu %10.4f %10.4f %10.4f %10.4f %9.2f %9.2f\n", m.c_str(), fg.filled,
+                inv, static_cast<double>(fg.other_side) / fd, static_cast<double>(fg.between) / fd,
+                static_cast<double>(fg.copied) / fd, median(fg.ms), mean);
     j["methods"][m]["filled"] = fg.filled;
     j["methods"][m]["invented_share"] = inv;
     j["methods"][m]["other_side_share"] = static_cast<double>(fg.other_side) / fd;
     j["methods"][m]["between_share"] = static_cast<double>(fg.between) / fd;
+    j["methods"][m]["copied_share"] = static_cast<double>(fg.copied) / fd;
     j["methods"][m]["ms_median"] = median(fg.ms);
     j["methods"][m]["ms_mean"] = mean;
   }
@@ -456,6 +482,9 @@ const bool eval_depth_registered = register_command(
                       "Comma-separated methods: none, box, joint-bilateral, guided, fgs, "
                       "domain-transform, colorization (default: all)");
        app.add_option("--colorization-solver", o->solver, "cg or ldlt (default ldlt)");
+       app.add_option("--colorization-system", o->system,
+                      "toolbox (each hole the weighted mean of its neighbours, as the NYU "
+                      "toolbox; default) or energy (least squares over every row)");
        app.add_option("--cg-tolerance", o->cg_tolerance,
                       "Conjugate gradient: relative residual to stop at")
            ->check(CLI::PositiveNumber);
@@ -475,7 +504,8 @@ const bool eval_depth_registered = register_command(
            "pixels). cover = share given a depth; bad = share of those wrong by more than\n"
            "max(1 cm, 3 sigma_z). invented = share of filled holes that lie within\n"
            "5 px of a boundary and are bad: at the other\n"
-           "object's depth (other-side) or at neither side's (between). Time: the filter alone.");
+           "object's depth (other-side) or at neither side's (between); copied = the invented fills\n"
+           "within tolerance of a wrong reading (itself bad) within 8 px. Time: the filter alone.");
        return [o] { return run_eval_depth(*o); };
      }});
 

@@ -25,6 +25,16 @@ constexpr std::int32_t kKnown = -1;
 
 }  // namespace
 
+std::string to_string(ColorizationSystem system) {
+  return system == ColorizationSystem::kToolbox ? "toolbox" : "energy";
+}
+
+ColorizationSystem parse_colorization_system(const std::string& name) {
+  if (name == "toolbox") return ColorizationSystem::kToolbox;
+  if (name == "energy") return ColorizationSystem::kEnergy;
+  throw std::invalid_argument("unknown colorization system '" + name + "' (toolbox, energy)");
+}
+
 std::string to_string(ColorizationSolver solver) {
   switch (solver) {
     case ColorizationSolver::kConjugateGradient: return "cg";
@@ -81,16 +91,21 @@ DepthImage colorization_fill(const DepthImage& depth, const RgbImage& rgb,
   }
 
   // H = A_u^T A_u accumulated per hole pixel over the 5x5 offsets it can couple to (two pixels of
-  // one 3x3 row stencil are at most 2 apart in x and y); b = -A_u^T A_k d_k.
+  // one 3x3 row stencil are at most 2 apart in x and y); b = -A_u^T A_k d_k. For the toolbox's
+  // system A holds the hole rows only (A_uu x_u = -A_uk d_k, solved through its normal equations:
+  // the same solution, symmetric positive definite).
   std::vector<double> hacc(static_cast<std::size_t>(unknowns) * 25, 0.0);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
   const double log001 = std::log(0.01);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      // Does this row touch a hole?
+      // Which rows: the toolbox's system has one per hole pixel; Levin's energy every row that
+      // touches a hole.
       const int x0 = std::max(0, x - 1), x1 = std::min(w - 1, x + 1);
       const int y0 = std::max(0, y - 1), y1 = std::min(h - 1, y + 1);
-      bool touches = false;
+      const bool row_is_hole = col[static_cast<std::size_t>(y) * w + x] != kKnown;
+      if (config.system == ColorizationSystem::kToolbox && !row_is_hole) continue;
+      bool touches = row_is_hole;
       for (int yy = y0; yy <= y1 && !touches; ++yy) {
         for (int xx = x0; xx <= x1; ++xx) {
           if (col[static_cast<std::size_t>(yy) * w + xx] != kKnown) {

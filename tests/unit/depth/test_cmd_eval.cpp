@@ -62,6 +62,11 @@ TEST(CmdEvalDepth, ScoresFiltersAndColorizationAgainstExactDepth) {
   const double inv = m["colorization"]["invented_share"];
   EXPECT_GE(inv, 0.0);
   EXPECT_LE(inv, 1.0);
+  EXPECT_GE(m["colorization"]["copied_share"].get<double>(), 0.0);
+  EXPECT_LE(m["colorization"]["copied_share"].get<double>(), inv);
+  EXPECT_DOUBLE_EQ(m["colorization"]["other_side_share"].get<double>() +
+                       m["colorization"]["between_share"].get<double>(),
+                   inv);
   EXPECT_GT(m["colorization"]["ms_median"].get<double>(), 0.0);
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 #include "unstack/depth/colorization.hpp"
 
@@ -42,7 +43,16 @@ void step(std::vector<float>& depth, std::vector<Rgb8>& rgb) {
   }
 }
 
-class Colorization : public ::testing::TestWithParam<ColorizationSolver> {};
+using Param = std::tuple<ColorizationSystem, ColorizationSolver>;
+class Colorization : public ::testing::TestWithParam<Param> {
+ protected:
+  [[nodiscard]] ColorizationConfig config() const {
+    ColorizationConfig c;
+    c.system = std::get<0>(GetParam());
+    c.solver = std::get<1>(GetParam());
+    return c;
+  }
+};
 
 TEST_P(Colorization, FillsAHoleInAPlaneToThePlane) {
   std::vector<float> depth;
@@ -52,8 +62,7 @@ TEST_P(Colorization, FillsAHoleInAPlaneToThePlane) {
   for (int y = 40; y < 70; ++y) {
     for (int x = 50; x < 90; ++x) depth[idx(x, y)] = 0.0f;
   }
-  ColorizationConfig c;
-  c.solver = GetParam();
+  ColorizationConfig c = config();
   c.cg_tolerance = 1e-10;
   ColorizationStats st;
   const DepthImage out =
@@ -73,8 +82,7 @@ TEST_P(Colorization, AHoleAtAColourEdgeTakesTheDepthOfItsOwnSide) {
   for (int y = 50; y < 70; ++y) {
     for (int x = kW / 2 - 10; x < kW / 2 + 10; ++x) depth[idx(x, y)] = 0.0f;
   }
-  ColorizationConfig c;
-  c.solver = GetParam();
+  const ColorizationConfig c = config();
   const DepthImage out = colorization_fill(DepthImage(kW, kH, depth), RgbImage(kW, kH, rgb), c);
   for (int y = 50; y < 70; ++y) {
     for (int x = kW / 2 - 10; x < kW / 2 + 10; ++x) {
@@ -92,8 +100,7 @@ TEST_P(Colorization, KeepsValidPixelsExactlyAndFillsEveryHole) {
   std::uniform_real_distribution<float> noise(-0.004f, 0.004f);
   std::bernoulli_distribution hole(0.2);
   for (float& z : depth) z = hole(rng) ? 0.0f : z + noise(rng);
-  ColorizationConfig c;
-  c.solver = GetParam();
+  const ColorizationConfig c = config();
   const DepthImage in(kW, kH, depth);
   const DepthImage out = colorization_fill(in, RgbImage(kW, kH, rgb), c);
   for (std::size_t i = 0; i < in.size(); ++i) {
@@ -106,10 +113,52 @@ TEST_P(Colorization, KeepsValidPixelsExactlyAndFillsEveryHole) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, Colorization,
-                         ::testing::Values(ColorizationSolver::kConjugateGradient,
-                                           ColorizationSolver::kSimplicialLdlt),
-                         [](const auto& info) { return to_string(info.param); });
+INSTANTIATE_TEST_SUITE_P(
+    SystemsAndSolvers, Colorization,
+    ::testing::Combine(::testing::Values(ColorizationSystem::kToolbox, ColorizationSystem::kEnergy),
+                       ::testing::Values(ColorizationSolver::kConjugateGradient,
+                                         ColorizationSolver::kSimplicialLdlt)),
+    [](const auto& info) {
+      return to_string(std::get<0>(info.param)) + "_" + to_string(std::get<1>(info.param));
+    });
+
+// The toolbox system: with a uniform grey image every weight is 1/8, so every filled pixel is the
+// mean of its 8 neighbours (what fill_depth_colorization.m solves). Levin's energy is not.
+TEST(ColorizationToolbox, EveryHoleIsTheWeightedMeanOfItsNeighbours) {
+  std::vector<float> depth(kW * kH);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> z(0.8f, 2.5f);
+  std::bernoulli_distribution hole(0.3);
+  for (float& v : depth) v = z(rng);
+  for (int y = 1; y < kH - 1; ++y) {
+    for (int x = 1; x < kW - 1; ++x) {
+      if (hole(rng)) depth[idx(x, y)] = 0.0f;
+    }
+  }
+  const RgbImage grey = RgbImage::filled(kW, kH, Rgb8{90, 90, 90});
+  const DepthImage in(kW, kH, depth);
+  double worst_toolbox = 0, worst_energy = 0;
+  for (ColorizationSystem sys : {ColorizationSystem::kToolbox, ColorizationSystem::kEnergy}) {
+    ColorizationConfig c;
+    c.system = sys;
+    const DepthImage out = colorization_fill(in, grey, c);
+    for (int y = 1; y < kH - 1; ++y) {
+      for (int x = 1; x < kW - 1; ++x) {
+        if (in.at(x, y) > 0) continue;
+        double mean = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (dx || dy) mean += out.at(x + dx, y + dy) / 8.0;
+          }
+        }
+        double& worst = sys == ColorizationSystem::kToolbox ? worst_toolbox : worst_energy;
+        worst = std::max(worst, std::abs(out.at(x, y) - mean));
+      }
+    }
+  }
+  EXPECT_LT(worst_toolbox, 1e-4);
+  EXPECT_GT(worst_energy, 1e-2);
+}
 
 TEST(ColorizationSolvers, AgreeOnTheSameHoles) {
   std::vector<float> depth;
@@ -154,6 +203,8 @@ TEST(ColorizationInputs, EmptyAndMismatchedSizesAreRejected) {
   EXPECT_THROW((void)colorization_fill(DepthImage::filled(kW, kH, 1.0f), RgbImage{}),
                std::invalid_argument);
   EXPECT_THROW((void)parse_colorization_solver("lu"), std::invalid_argument);
+  EXPECT_THROW((void)parse_colorization_system("nyu"), std::invalid_argument);
+  EXPECT_EQ(parse_colorization_system("energy"), ColorizationSystem::kEnergy);
   EXPECT_EQ(parse_colorization_solver("cg"), ColorizationSolver::kConjugateGradient);
 }
 
