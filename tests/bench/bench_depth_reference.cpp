@@ -1,6 +1,6 @@
 // The offline colorization reference (unstack/depth/colorization.hpp) at VGA on a synthetic frame
 // (synth:9, the first test-split seed: Kinect-noised, quantised, holed depth registered to the RGB
-// grid), with its two solvers, and the real-time depth stage on the same frame in the same run.
+// grid), the toolbox's system with its two solvers and Levin's energy with LDLT, and the real-time depth stage on the same frame in the same run.
 // docs/DEPTH.md has the figures. Run pinned: taskset -c 1 ... --benchmark_repetitions=5.
 #include <benchmark/benchmark.h>
 
@@ -33,8 +33,10 @@ const Data& data() {
   return d;
 }
 
-void BM_Colorization(benchmark::State& state, ColorizationSolver solver, double tolerance) {
+void BM_Colorization(benchmark::State& state, ColorizationSolver solver, double tolerance,
+                     ColorizationSystem system = ColorizationSystem::kToolbox) {
   ColorizationConfig c;
+  c.system = system;
   c.solver = solver;
   c.cg_tolerance = tolerance;
   c.cg_max_iterations = 100000;
@@ -51,6 +53,9 @@ BENCHMARK_CAPTURE(BM_Colorization, ldlt, ColorizationSolver::kSimplicialLdlt, 0.
 BENCHMARK_CAPTURE(BM_Colorization, cg_1e-3, ColorizationSolver::kConjugateGradient, 1e-3)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Colorization, cg_1e-4, ColorizationSolver::kConjugateGradient, 1e-4)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Colorization, energy_ldlt, ColorizationSolver::kSimplicialLdlt, 0.0,
+                  ColorizationSystem::kEnergy)
     ->Unit(benchmark::kMillisecond);
 
 void BM_DepthStageFilter(benchmark::State& state, DepthFilter filter) {
