@@ -10,6 +10,10 @@
 #include <opencv2/ximgproc.hpp>
 #include <random>
 #include <stdexcept>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#include <xmmintrin.h>
+#endif
 
 #include "unstack/core/error.hpp"
 
@@ -23,10 +27,8 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 /// Scratch buffers reused across calls on one thread (no allocation per frame after the first).
 struct Scratch {
-  std::vector<float> a, m, wx, wy, mx, mn, g1, g2, s1, s2, tmp_max, tmp_min, pmax, pmin, smax, smin;
-  std::vector<float> zero, inf;
-  std::vector<double> ia, im;
-  std::vector<std::uint16_t> dx, dy;
+  std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, lo, vmax, vmin, rbuf;
+  std::vector<std::uint32_t> ia, im;
 };
 Scratch& scratch() {
   thread_local Scratch s;
@@ -38,200 +40,268 @@ void ensure(V& v, std::size_t n) {
   if (v.size() < n) v.resize(n);
 }
 
-/// Running maximum of `hi` and minimum of `lo` over a (2r+1)^2 window (van Herk / Gil-Werman:
-/// about three comparisons per pixel and direction whatever r). Outside the image counts as
-/// neutral (0 for the maximum, +inf for the minimum).
+/// Rows filtered together by the horizontal recursion (lanes of the interleaved block).
+constexpr std::size_t kLanes = 16;
+
+/// Copies `rows` (<= kLanes) rows of width W starting at src (row stride W) into the interleaved
+/// block dst[x * kLanes + k]; lanes >= rows are zeroed. `back` copies the other way.
+void to_block(const float* src, std::size_t W, std::size_t rows, float* dst) {
+  std::size_t x0 = 0;
+#if defined(__SSE2__)
+  if (rows == kLanes) {
+    for (; x0 + 4 <= W; x0 += 4) {
+      for (std::size_t k = 0; k < kLanes; k += 4) {
+        __m128 r0 = _mm_loadu_ps(src + (k + 0) * W + x0);
+        __m128 r1 = _mm_loadu_ps(src + (k + 1) * W + x0);
+        __m128 r2 = _mm_loadu_ps(src + (k + 2) * W + x0);
+        __m128 r3 = _mm_loadu_ps(src + (k + 3) * W + x0);
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        _mm_storeu_ps(dst + (x0 + 0) * kLanes + k, r0);
+        _mm_storeu_ps(dst + (x0 + 1) * kLanes + k, r1);
+        _mm_storeu_ps(dst + (x0 + 2) * kLanes + k, r2);
+        _mm_storeu_ps(dst + (x0 + 3) * kLanes + k, r3);
+      }
+    }
+  }
+#endif
+  for (std::size_t x = x0; x < W; ++x) {
+    for (std::size_t k = 0; k < kLanes; ++k) dst[x * kLanes + k] = k < rows ? src[k * W + x] : 0.0f;
+  }
+}
+void from_block(const float* src, std::size_t W, std::size_t rows, float* dst) {
+  std::size_t x0 = 0;
+#if defined(__SSE2__)
+  if (rows == kLanes) {
+    for (; x0 + 4 <= W; x0 += 4) {
+      for (std::size_t k = 0; k < kLanes; k += 4) {
+        __m128 r0 = _mm_loadu_ps(src + (x0 + 0) * kLanes + k);
+        __m128 r1 = _mm_loadu_ps(src + (x0 + 1) * kLanes + k);
+        __m128 r2 = _mm_loadu_ps(src + (x0 + 2) * kLanes + k);
+        __m128 r3 = _mm_loadu_ps(src + (x0 + 3) * kLanes + k);
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        _mm_storeu_ps(dst + (k + 0) * W + x0, r0);
+        _mm_storeu_ps(dst + (k + 1) * W + x0, r1);
+        _mm_storeu_ps(dst + (k + 2) * W + x0, r2);
+        _mm_storeu_ps(dst + (k + 3) * W + x0, r3);
+      }
+    }
+  }
+#endif
+  for (std::size_t x = x0; x < W; ++x) {
+    for (std::size_t k = 0; k < rows; ++k) dst[k * W + x] = src[x * kLanes + k];
+  }
+}
+
+/// Running maximum of `hi` (0 where no reading) and minimum of the valid depths over a (2r+1)^2
+/// window clipped to the image (outside counts as neutral: 0 for the maximum, +inf for the
+/// minimum). Vertical pass: van Herk / Gil-Werman on whole rows (about three comparisons per
+/// pixel whatever r, vectorised across x); horizontal pass: log-step doubling on a padded row
+/// (ceil(log2(2r+1)) + 1 shifted max/min per pixel, vectorised).
 void window_max_min(const float* depth, int w, int h, int r, float* out_max, float* out_min,
                     Scratch& s) {
   const int k = 2 * r + 1;
-  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  const auto W = static_cast<std::size_t>(w);
+  const std::size_t n = W * static_cast<std::size_t>(h);
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  ensure(s.tmp_max, n);
-  ensure(s.tmp_min, n);
-  // Horizontal pass, row by row, on a padded copy.
-  const int wp = w + 2 * r;
-  const int wpad = ((wp + k - 1) / k) * k;
-  std::vector<float>& g1 = s.g1;
-  std::vector<float>& g2 = s.g2;
-  std::vector<float>& s1 = s.s1;
-  std::vector<float>& s2 = s.s2;
-  ensure(g1, static_cast<std::size_t>(wpad));
-  ensure(g2, static_cast<std::size_t>(wpad));
-  ensure(s1, static_cast<std::size_t>(wpad));
-  ensure(s2, static_cast<std::size_t>(wpad));
-  for (int y = 0; y < h; ++y) {
-    const float* rh = depth + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-    auto vh = [&](int i) { return i >= r && i < r + w ? rh[i - r] : 0.0f; };
-    auto vl = [&](int i) { return i >= r && i < r + w && rh[i - r] > 0.0f ? rh[i - r] : kInf; };
-    for (int b = 0; b < wpad; b += k) {
-      g1[static_cast<std::size_t>(b)] = vh(b);
-      g2[static_cast<std::size_t>(b)] = vl(b);
-      for (int i = b + 1; i < b + k; ++i) {
-        g1[static_cast<std::size_t>(i)] = std::max(g1[static_cast<std::size_t>(i - 1)], vh(i));
-        g2[static_cast<std::size_t>(i)] = std::min(g2[static_cast<std::size_t>(i - 1)], vl(i));
-      }
-      s1[static_cast<std::size_t>(b + k - 1)] = vh(b + k - 1);
-      s2[static_cast<std::size_t>(b + k - 1)] = vl(b + k - 1);
-      for (int i = b + k - 2; i >= b; --i) {
-        s1[static_cast<std::size_t>(i)] = std::max(s1[static_cast<std::size_t>(i + 1)], vh(i));
-        s2[static_cast<std::size_t>(i)] = std::min(s2[static_cast<std::size_t>(i + 1)], vl(i));
-      }
-    }
-    float* oh = s.tmp_max.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-    float* ol = s.tmp_min.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-    // Window of output x is padded [x, x + 2r].
-    for (int x = 0; x < w; ++x) {
-      const auto a = static_cast<std::size_t>(x), e = static_cast<std::size_t>(x + 2 * r);
-      oh[x] = std::max(s1[a], g1[e]);
-      ol[x] = std::min(s2[a], g2[e]);
-    }
-  }
-  // Vertical pass on whole rows (vectorises across x): prefix and suffix within blocks of k rows
-  // of the padded column, written to out_max/out_min-sized scratch rows.
+  ensure(s.lo, n);
+  for (std::size_t i = 0; i < n; ++i) s.lo[i] = depth[i] > 0.0f ? depth[i] : kInf;
+  // Vertical van Herk over padded rows [-r, h + r): prefix (g) and suffix (sf) maxima/minima
+  // within blocks of k rows; the window of output row y is padded rows [y, y + 2r].
   const int hp = h + 2 * r;
   const int hpad = ((hp + k - 1) / k) * k;
-  const std::size_t rows = static_cast<std::size_t>(hpad) * static_cast<std::size_t>(w);
-  ensure(s.pmax, rows);
-  ensure(s.pmin, rows);
-  ensure(s.smax, rows);
-  ensure(s.smin, rows);
-  float* pmax = s.pmax.data();
-  float* pmin = s.pmin.data();
-  float* smax = s.smax.data();
-  float* smin = s.smin.data();
-  auto row_of = [&](int i, bool is_max) -> const float* {
-    std::vector<float>& zero = s.zero;
-    std::vector<float>& inf = s.inf;
-    if (i >= r && i < r + h) {
-      return (is_max ? s.tmp_max.data() : s.tmp_min.data()) +
-             static_cast<std::size_t>(i - r) * static_cast<std::size_t>(w);
-    }
-    if (zero.size() < static_cast<std::size_t>(w)) {
-      zero.assign(static_cast<std::size_t>(w), 0.0f);
-      inf.assign(static_cast<std::size_t>(w), kInf);
-    }
-    return is_max ? zero.data() : inf.data();
+  const std::size_t rows = static_cast<std::size_t>(hpad) * W;
+  ensure(s.vmax, 2 * rows);
+  ensure(s.vmin, 2 * rows);
+  float* gmax = s.vmax.data();
+  float* smax = s.vmax.data() + rows;
+  float* gmin = s.vmin.data();
+  float* smin = s.vmin.data() + rows;
+  auto hi_row = [&](int i) -> const float* {
+    return i >= r && i < r + h ? depth + static_cast<std::size_t>(i - r) * W : nullptr;
   };
-  const auto W = static_cast<std::size_t>(w);
+  auto lo_row = [&](int i) -> const float* {
+    return i >= r && i < r + h ? s.lo.data() + static_cast<std::size_t>(i - r) * W : nullptr;
+  };
   for (int b = 0; b < hpad; b += k) {
     for (int i = b; i < b + k; ++i) {
-      const float* vh = row_of(i, true);
-      const float* vl = row_of(i, false);
-      float* gm = pmax + static_cast<std::size_t>(i) * W;
-      float* gn = pmin + static_cast<std::size_t>(i) * W;
+      const float* vh = hi_row(i);
+      const float* vl = lo_row(i);
+      float* gm = gmax + static_cast<std::size_t>(i) * W;
+      float* gn = gmin + static_cast<std::size_t>(i) * W;
       if (i == b) {
-        std::copy(vh, vh + w, gm);
-        std::copy(vl, vl + w, gn);
-      } else {
+        for (std::size_t x = 0; x < W; ++x) {
+          gm[x] = vh ? vh[x] : 0.0f;
+          gn[x] = vl ? vl[x] : kInf;
+        }
+      } else if (vh) {
         const float* pm = gm - W;
         const float* pn = gn - W;
         for (std::size_t x = 0; x < W; ++x) {
           gm[x] = std::max(pm[x], vh[x]);
           gn[x] = std::min(pn[x], vl[x]);
         }
+      } else {
+        std::copy(gm - W, gm, gm);
+        std::copy(gn - W, gn, gn);
       }
     }
     for (int i = b + k - 1; i >= b; --i) {
-      const float* vh = row_of(i, true);
-      const float* vl = row_of(i, false);
-      float* gm = smax + static_cast<std::size_t>(i) * W;
-      float* gn = smin + static_cast<std::size_t>(i) * W;
+      const float* vh = hi_row(i);
+      const float* vl = lo_row(i);
+      float* sm = smax + static_cast<std::size_t>(i) * W;
+      float* sn = smin + static_cast<std::size_t>(i) * W;
       if (i == b + k - 1) {
-        std::copy(vh, vh + w, gm);
-        std::copy(vl, vl + w, gn);
-      } else {
-        const float* pm = gm + W;
-        const float* pn = gn + W;
         for (std::size_t x = 0; x < W; ++x) {
-          gm[x] = std::max(pm[x], vh[x]);
-          gn[x] = std::min(pn[x], vl[x]);
+          sm[x] = vh ? vh[x] : 0.0f;
+          sn[x] = vl ? vl[x] : kInf;
         }
+      } else if (vh) {
+        const float* pm = sm + W;
+        const float* pn = sn + W;
+        for (std::size_t x = 0; x < W; ++x) {
+          sm[x] = std::max(pm[x], vh[x]);
+          sn[x] = std::min(pn[x], vl[x]);
+        }
+      } else {
+        std::copy(sm + W, sm + 2 * W, sm);
+        std::copy(sn + W, sn + 2 * W, sn);
       }
     }
   }
+  // Horizontal: per row, the vertical result padded by r neutral pixels either side, then
+  // doubling: after step j the value at x is the extreme over [x, x + 2^j).
+  int p = 1;
+  while (2 * p <= k) p *= 2;
+  const std::size_t wp = W + 2 * static_cast<std::size_t>(r);
+  ensure(s.rbuf, 4 * wp);
+  float* bm = s.rbuf.data();
+  float* bn = bm + wp;
+  float* tm = bn + wp;
+  float* tn = tm + wp;
+  const auto R = static_cast<std::size_t>(r);
   for (int y = 0; y < h; ++y) {
     const float* a1 = smax + static_cast<std::size_t>(y) * W;
     const float* a2 = smin + static_cast<std::size_t>(y) * W;
-    const float* e1 = pmax + static_cast<std::size_t>(y + 2 * r) * W;
-    const float* e2 = pmin + static_cast<std::size_t>(y + 2 * r) * W;
+    const float* e1 = gmax + static_cast<std::size_t>(y + 2 * r) * W;
+    const float* e2 = gmin + static_cast<std::size_t>(y + 2 * r) * W;
+    std::fill(bm, bm + R, 0.0f);
+    std::fill(bn, bn + R, kInf);
+    std::fill(bm + R + W, bm + wp, 0.0f);
+    std::fill(bn + R + W, bn + wp, kInf);
+    for (std::size_t x = 0; x < W; ++x) {
+      bm[R + x] = std::max(a1[x], e1[x]);
+      bn[R + x] = std::min(a2[x], e2[x]);
+    }
+    std::size_t len = wp;  // valid entries of the current level
+    for (int q = 1; q < p; q *= 2) {
+      const auto Q = static_cast<std::size_t>(q);
+      len -= Q;
+      for (std::size_t x = 0; x < len; ++x) {
+        tm[x] = std::max(bm[x], bm[x + Q]);
+        tn[x] = std::min(bn[x], bn[x + Q]);
+      }
+      std::copy(tm, tm + len, bm);
+      std::copy(tn, tn + len, bn);
+    }
+    // Window of output x: padded [x, x + 2r] = [x, x + p) u [x + k - p, x + k).
+    const auto off = static_cast<std::size_t>(k - p);
     float* om = out_max + static_cast<std::size_t>(y) * W;
     float* on = out_min + static_cast<std::size_t>(y) * W;
     for (std::size_t x = 0; x < W; ++x) {
-      om[x] = std::max(a1[x], e1[x]);
-      on[x] = std::min(a2[x], e2[x]);
+      om[x] = std::max(bm[x], bm[x + off]);
+      on[x] = std::min(bn[x], bn[x + off]);
     }
   }
 }
-
 
 /// Domain-transform recursive filter (Gastal and Oliveira 2011) of the channels a (depth times
 /// validity) and m (validity), in place, guided by RGB: `iterations` horizontal + vertical passes
 /// with the sigma_H schedule of the paper. The range distance is the L1 RGB difference of
 /// neighbours (0..765). The filter is normalised (it keeps constants), so m becomes the
 /// guide-weighted share of valid pixels and a / m the guide-weighted mean depth.
+///
+/// Speed: the feedback weight of iteration i + 1 is the square of iteration i's (sigma_H halves),
+/// so the weights are looked up once and squared in place; the horizontal recursion runs on
+/// blocks of kLanes rows transposed into an interleaved buffer (x-major), so that one step along
+/// x is a vector operation over kLanes rows; the vertical recursion is vectorised across x.
 void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigma_r,
                       int iterations, float* a, float* m, Scratch& s) {
-  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   const auto W = static_cast<std::size_t>(w);
-  ensure(s.dx, n);
-  ensure(s.dy, n);
-  ensure(s.wx, n);
+  const auto H = static_cast<std::size_t>(h);
+  const std::size_t n = W * H;
+  const std::size_t blocks = (H + kLanes - 1) / kLanes;
   ensure(s.wy, n);
-  auto l1 = [](const Rgb8& p, const Rgb8& q) {
-    return static_cast<std::uint16_t>(std::abs(int{p.r} - int{q.r}) + std::abs(int{p.g} - int{q.g}) +
-                                      std::abs(int{p.b} - int{q.b}));
-  };
-  for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y) {
-    const Rgb8* row = rgb + y * W;
-    std::uint16_t* dxr = s.dx.data() + y * W;
-    std::uint16_t* dyr = s.dy.data() + y * W;
-    dxr[0] = 0;
-    for (std::size_t x = 1; x < W; ++x) dxr[x] = l1(row[x], row[x - 1]);
-    if (y == 0) {
-      std::fill(dyr, dyr + W, std::uint16_t{0});
-    } else {
-      const Rgb8* up = row - W;
-      for (std::size_t x = 0; x < W; ++x) dyr[x] = l1(row[x], up[x]);
-    }
-  }
-  std::array<float, 766> lut{};
+  ensure(s.wxb, blocks * kLanes * W);
+  ensure(s.ha, kLanes * W);
+  ensure(s.hm, kLanes * W);
   const int N = std::max(1, iterations);
-  for (int it = 0; it < N; ++it) {
-    const double sigma_h = sigma_s * std::sqrt(3.0) * std::pow(2.0, N - it - 1) /
-                           std::sqrt(std::pow(4.0, N) - 1.0);
+  std::array<float, 766> lut{};
+  {
+    const double sigma_h =
+        sigma_s * std::sqrt(3.0) * std::pow(2.0, N - 1) / std::sqrt(std::pow(4.0, N) - 1.0);
     const double base = std::exp(-std::sqrt(2.0) / sigma_h);
     for (std::size_t d = 0; d < lut.size(); ++d) {
       lut[d] = static_cast<float>(std::pow(base, 1.0 + sigma_s / sigma_r * static_cast<double>(d)));
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      s.wx[i] = lut[s.dx[i]];
-      s.wy[i] = lut[s.dy[i]];
+  }
+  auto l1 = [](const Rgb8& p, const Rgb8& q) {
+    return static_cast<std::size_t>(std::abs(int{p.r} - int{q.r}) + std::abs(int{p.g} - int{q.g}) +
+                                    std::abs(int{p.b} - int{q.b}));
+  };
+  // Weights of the first iteration: horizontal (pixel x from x - 1) straight into the block
+  // layout, vertical (row y from y - 1) row-major; weight 0 where there is no left / upper
+  // neighbour and in padding lanes.
+  float* wxb = s.wxb.data();
+  std::fill(wxb, wxb + blocks * kLanes * W, 0.0f);
+  for (std::size_t y = 0; y < H; ++y) {
+    const Rgb8* row = rgb + y * W;
+    float* blk = wxb + (y / kLanes) * kLanes * W + (y % kLanes);
+    for (std::size_t x = 1; x < W; ++x) blk[x * kLanes] = lut[l1(row[x], row[x - 1])];
+    float* wyr = s.wy.data() + y * W;
+    if (y == 0) {
+      std::fill(wyr, wyr + W, 0.0f);
+    } else {
+      const Rgb8* up = row - W;
+      for (std::size_t x = 0; x < W; ++x) wyr[x] = lut[l1(row[x], up[x])];
     }
-    // Horizontal: forward and backward along each row, kRows rows in lockstep so that the
-    // recursions (one dependent chain per row) overlap in the pipeline.
-    constexpr std::size_t kRows = 8;
-    for (std::size_t y0 = 0; y0 < static_cast<std::size_t>(h); y0 += kRows) {
-      const std::size_t rows = std::min(kRows, static_cast<std::size_t>(h) - y0);
-      float* ab = a + y0 * W;
-      float* mb = m + y0 * W;
-      const float* wb = s.wx.data() + y0 * W;
+  }
+  float* A = s.ha.data();
+  float* M = s.hm.data();
+  for (int it = 0; it < N; ++it) {
+    if (it > 0) {
+      for (std::size_t i = 0; i < blocks * kLanes * W; ++i) wxb[i] *= wxb[i];
+      for (std::size_t i = 0; i < n; ++i) s.wy[i] *= s.wy[i];
+    }
+    // Horizontal: forward and backward along x, kLanes rows at once.
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::size_t y0 = b * kLanes;
+      const std::size_t rows = std::min(kLanes, H - y0);
+      to_block(a + y0 * W, W, rows, A);
+      to_block(m + y0 * W, W, rows, M);
+      const float* wb = wxb + b * kLanes * W;
       for (std::size_t x = 1; x < W; ++x) {
-        for (std::size_t k = 0; k < rows; ++k) {
-          const std::size_t i = k * W + x;
-          ab[i] += wb[i] * (ab[i - 1] - ab[i]);
-          mb[i] += wb[i] * (mb[i - 1] - mb[i]);
+        float* ac = A + x * kLanes;
+        float* mc = M + x * kLanes;
+        const float* wc = wb + x * kLanes;
+        for (std::size_t k = 0; k < kLanes; ++k) {
+          ac[k] += wc[k] * (ac[k - kLanes] - ac[k]);
+          mc[k] += wc[k] * (mc[k - kLanes] - mc[k]);
         }
       }
       for (std::size_t x = W - 1; x-- > 0;) {
-        for (std::size_t k = 0; k < rows; ++k) {
-          const std::size_t i = k * W + x;
-          ab[i] += wb[i + 1] * (ab[i + 1] - ab[i]);
-          mb[i] += wb[i + 1] * (mb[i + 1] - mb[i]);
+        float* ac = A + x * kLanes;
+        float* mc = M + x * kLanes;
+        const float* wc = wb + (x + 1) * kLanes;
+        for (std::size_t k = 0; k < kLanes; ++k) {
+          ac[k] += wc[k] * (ac[k + kLanes] - ac[k]);
+          mc[k] += wc[k] * (mc[k + kLanes] - mc[k]);
         }
       }
+      from_block(A, W, rows, a + y0 * W);
+      from_block(M, W, rows, m + y0 * W);
     }
     // Vertical: whole rows at a time (vectorises across x).
-    for (std::size_t y = 1; y < static_cast<std::size_t>(h); ++y) {
+    for (std::size_t y = 1; y < H; ++y) {
       float* ar = a + y * W;
       float* mr = m + y * W;
       const float* ap = ar - W;
@@ -242,7 +312,7 @@ void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigm
         mr[x] += wr[x] * (mp[x] - mr[x]);
       }
     }
-    for (std::size_t y = static_cast<std::size_t>(h) - 1; y-- > 0;) {
+    for (std::size_t y = H - 1; y-- > 0;) {
       float* ar = a + y * W;
       float* mr = m + y * W;
       const float* an = ar + W;
@@ -256,43 +326,48 @@ void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigm
   }
 }
 
-/// Integral images (w+1) x (h+1) of a and m, double precision.
+/// Integral images (w+1) x (h+1) of the depth (fixed point, kFixed units per metre) and of the
+/// validity, in 32-bit unsigned arithmetic: a box sum taken from them is exact (wrap-around
+/// cancels) as long as the box's own sum fits in 32 bits (radius up to ~100 pixels at 10 m).
+constexpr double kFixed = 1e4;  // 0.1 mm
 void integrals(const float* a, const float* m, int w, int h, Scratch& s) {
   const auto W1 = static_cast<std::size_t>(w) + 1;
   const std::size_t n1 = W1 * (static_cast<std::size_t>(h) + 1);
   ensure(s.ia, n1);
   ensure(s.im, n1);
-  std::fill(s.ia.begin(), s.ia.begin() + static_cast<std::ptrdiff_t>(W1), 0.0);
-  std::fill(s.im.begin(), s.im.begin() + static_cast<std::ptrdiff_t>(W1), 0.0);
+  std::fill(s.ia.begin(), s.ia.begin() + static_cast<std::ptrdiff_t>(W1), 0u);
+  std::fill(s.im.begin(), s.im.begin() + static_cast<std::ptrdiff_t>(W1), 0u);
   for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y) {
     const float* ar = a + y * (W1 - 1);
     const float* mr = m + y * (W1 - 1);
-    double* ia = s.ia.data() + (y + 1) * W1;
-    double* im = s.im.data() + (y + 1) * W1;
-    const double* pa = ia - W1;
-    const double* pm = im - W1;
-    double ra = 0, rm = 0;
+    std::uint32_t* ia = s.ia.data() + (y + 1) * W1;
+    std::uint32_t* im = s.im.data() + (y + 1) * W1;
+    const std::uint32_t* pa = ia - W1;
+    const std::uint32_t* pm = im - W1;
+    std::uint32_t ra = 0, rm = 0;
     ia[0] = im[0] = 0;
     for (std::size_t x = 0; x < W1 - 1; ++x) {
-      ra += ar[x];
-      rm += mr[x];
+      ra += static_cast<std::uint32_t>(static_cast<double>(ar[x]) * kFixed + 0.5);
+      rm += mr[x] > 0.0f ? 1u : 0u;
       ia[x + 1] = pa[x + 1] + ra;
       im[x + 1] = pm[x + 1] + rm;
     }
   }
 }
 
-/// Box sums of the integral images over [x-r, x+r] x [y-r, y+r] clipped to the image; returns the
-/// clipped area.
+/// Box sums (depth in metres, valid count) of the integral images over [x-r, x+r] x [y-r, y+r]
+/// clipped to the image; returns the clipped area.
 int box_sums(const Scratch& s, int w, int h, int x, int y, int r, double& sa, double& sm) {
   const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
   const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
   const auto W1 = static_cast<std::size_t>(w) + 1;
-  auto at = [&](const std::vector<double>& v, int xx, int yy) {
+  auto at = [&](const std::vector<std::uint32_t>& v, int xx, int yy) {
     return v[static_cast<std::size_t>(yy) * W1 + static_cast<std::size_t>(xx)];
   };
-  sa = at(s.ia, x1, y1) - at(s.ia, x0, y1) - at(s.ia, x1, y0) + at(s.ia, x0, y0);
-  sm = at(s.im, x1, y1) - at(s.im, x0, y1) - at(s.im, x1, y0) + at(s.im, x0, y0);
+  const std::uint32_t ua = at(s.ia, x1, y1) - at(s.ia, x0, y1) - at(s.ia, x1, y0) + at(s.ia, x0, y0);
+  const std::uint32_t um = at(s.im, x1, y1) - at(s.im, x0, y1) - at(s.im, x1, y0) + at(s.im, x0, y0);
+  sa = static_cast<double>(ua) / kFixed;
+  sm = static_cast<double>(um);
   return (x1 - x0) * (y1 - y0);
 }
 
@@ -506,6 +581,33 @@ NormalImage compute_normals(const Cloud& cloud, int radius) {
   const Point3f* p = cloud.data();
   const auto W = static_cast<std::ptrdiff_t>(w);
   const std::ptrdiff_t R = radius, RW = radius * W;
+  // One pixel: `lo`/`hi` are the neighbours along x and y (nullptr outside the image). A
+  // neighbour counts when it lies on the centre's surface (|dz| < 4 sigma_z + 1 cm; NaN
+  // compares false); each tangent is the central difference when both sides count, else the
+  // one-sided difference that does.
+  auto normal_at = [](const Point3f& c, const Point3f* xl, const Point3f* xh, const Point3f* yl,
+                      const Point3f* yh, Point3f& out) {
+    const float dz = c.z - 0.4f;
+    const float lim = 4.0f * (0.0012f + 0.0019f * dz * dz) + 0.01f;
+    const bool cxl = xl && std::abs(xl->z - c.z) < lim, cxh = xh && std::abs(xh->z - c.z) < lim;
+    const bool cyl = yl && std::abs(yl->z - c.z) < lim, cyh = yh && std::abs(yh->z - c.z) < lim;
+    if (!(cxl || cxh) || !(cyl || cyh)) return;
+    const Point3f& ax = cxl ? *xl : c;
+    const Point3f& bx = cxh ? *xh : c;
+    const Point3f& ay = cyl ? *yl : c;
+    const Point3f& by = cyh ? *yh : c;
+    const float tx0 = bx.x - ax.x, tx1 = bx.y - ax.y, tx2 = bx.z - ax.z;
+    const float ty0 = by.x - ay.x, ty1 = by.y - ay.y, ty2 = by.z - ay.z;
+    // ty x tx
+    const float nx = ty1 * tx2 - ty2 * tx1;
+    const float ny = ty2 * tx0 - ty0 * tx2;
+    const float nz = ty0 * tx1 - ty1 * tx0;
+    const float len2 = nx * nx + ny * ny + nz * nz;
+    if (!(len2 > 1e-24f)) return;
+    float inv = 1.0f / std::sqrt(len2);
+    if (nx * c.x + ny * c.y + nz * c.z > 0) inv = -inv;
+    out = {nx * inv, ny * inv, nz * inv};
+  };
   for (int y = 0; y < h; ++y) {
     const bool has_u = y - radius >= 0, has_d = y + radius < h;
     const Point3f* row = p + y * W;
@@ -513,37 +615,14 @@ NormalImage compute_normals(const Cloud& cloud, int radius) {
     for (int x = 0; x < w; ++x) {
       const Point3f& c = row[x];
       if (!(c.z > 0.0f)) continue;  // NaN or no point
-      const float dz = c.z - 0.4f;
-      const float lim = 4.0f * (0.0012f + 0.0019f * dz * dz) + 0.01f;
-      // `close`: a neighbour with a point on the centre's surface (NaN compares false).
-      auto close = [&](const Point3f& a) { return std::abs(a.z - c.z) < lim; };
-      // One tangent along an axis: central difference when both sides are on the centre's
-      // surface, else the one-sided difference that is.
-      auto tangent = [&](const Point3f* lo, const Point3f* hi, float t[3]) {
-        const bool l = lo && close(*lo), u = hi && close(*hi);
-        const Point3f& a = l ? *lo : c;
-        const Point3f& b = u ? *hi : c;
-        if (!l && !u) return false;
-        t[0] = b.x - a.x;
-        t[1] = b.y - a.y;
-        t[2] = b.z - a.z;
-        return true;
-      };
       const Point3f* cp = row + x;
-      float tx[3], ty[3];
-      if (!tangent(x - radius >= 0 ? cp - R : nullptr, x + radius < w ? cp + R : nullptr, tx) ||
-          !tangent(has_u ? cp - RW : nullptr, has_d ? cp + RW : nullptr, ty)) {
-        continue;
+      // Interior pixels take the branch-free path (all four neighbours exist).
+      if (has_u && has_d && x >= radius && x + radius < w) {
+        normal_at(c, cp - R, cp + R, cp - RW, cp + RW, out[x]);
+      } else {
+        normal_at(c, x - radius >= 0 ? cp - R : nullptr, x + radius < w ? cp + R : nullptr,
+                  has_u ? cp - RW : nullptr, has_d ? cp + RW : nullptr, out[x]);
       }
-      // ty x tx
-      float nx = ty[1] * tx[2] - ty[2] * tx[1];
-      float ny = ty[2] * tx[0] - ty[0] * tx[2];
-      float nz = ty[0] * tx[1] - ty[1] * tx[0];
-      const float len2 = nx * nx + ny * ny + nz * nz;
-      if (!(len2 > 1e-24f)) continue;
-      float inv = 1.0f / std::sqrt(len2);
-      if (nx * c.x + ny * c.y + nz * c.z > 0) inv = -inv;
-      out[x] = {nx * inv, ny * inv, nz * inv};
     }
   }
   return NormalImage(w, h, std::move(n));
