@@ -76,46 +76,64 @@ const Region* Segmentation::find(std::uint16_t id) const {
 }
 
 std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& cloud) {
-  std::unordered_map<std::uint16_t, std::size_t> index;
+  // Dense index by label (labels are 16 bit): no hashing per pixel.
+  std::uint16_t max_label = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) max_label = std::max(max_label, labels.data()[i]);
+  constexpr std::uint32_t kAbsent = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> index(static_cast<std::size_t>(max_label) + 1, kAbsent);
   std::vector<Region> out;
-  std::vector<Eigen::Vector3d> sums;
-  std::vector<std::size_t> n3d;
+  struct Sum {
+    double x = 0, y = 0, z = 0;
+    std::size_t n = 0;
+    float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                   std::numeric_limits<float>::infinity()};
+    float hi[3] = {-std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                   -std::numeric_limits<float>::infinity()};
+  };
+  std::vector<Sum> sums;
   for (int y = 0; y < labels.height(); ++y) {
     const std::uint16_t* row = labels.row(y);
+    const Point3f* prow = cloud.row(y);
     for (int x = 0; x < labels.width(); ++x) {
       const std::uint16_t l = row[x];
       if (l == 0) continue;
-      auto [it, fresh] = index.try_emplace(l, out.size());
-      if (fresh) {
+      std::uint32_t k = index[l];
+      if (k == kAbsent) {
+        k = index[l] = static_cast<std::uint32_t>(out.size());
         Region r;
         r.id = l;
         r.x0 = r.x1 = x;
         r.y0 = r.y1 = y;
-        r.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-        r.box_max = -r.box_min;
         out.push_back(r);
-        sums.emplace_back(Eigen::Vector3d::Zero());
-        n3d.push_back(0);
+        sums.emplace_back();
       }
-      Region& r = out[it->second];
+      Region& r = out[k];
       ++r.pixels;
       r.x0 = std::min(r.x0, x);
       r.x1 = std::max(r.x1, x);
-      r.y0 = std::min(r.y0, y);
-      r.y1 = std::max(r.y1, y);
-      const Point3f& p = cloud.at(x, y);
+      r.y1 = y;
+      const Point3f& p = prow[x];
       if (p.valid()) {
-        const Eigen::Vector3d v(p.x, p.y, p.z);
-        sums[it->second] += v;
-        ++n3d[it->second];
-        r.box_min = r.box_min.cwiseMin(v);
-        r.box_max = r.box_max.cwiseMax(v);
+        Sum& s = sums[k];
+        s.x += p.x;
+        s.y += p.y;
+        s.z += p.z;
+        ++s.n;
+        s.lo[0] = std::min(s.lo[0], p.x);
+        s.lo[1] = std::min(s.lo[1], p.y);
+        s.lo[2] = std::min(s.lo[2], p.z);
+        s.hi[0] = std::max(s.hi[0], p.x);
+        s.hi[1] = std::max(s.hi[1], p.y);
+        s.hi[2] = std::max(s.hi[2], p.z);
       }
     }
   }
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (n3d[i] > 0) {
-      out[i].centroid = sums[i] / static_cast<double>(n3d[i]);
+    const Sum& s = sums[i];
+    if (s.n > 0) {
+      out[i].centroid = Eigen::Vector3d(s.x, s.y, s.z) / static_cast<double>(s.n);
+      out[i].box_min = Eigen::Vector3d(s.lo[0], s.lo[1], s.lo[2]);
+      out[i].box_max = Eigen::Vector3d(s.hi[0], s.hi[1], s.hi[2]);
     } else {
       out[i].box_min = out[i].box_max = Eigen::Vector3d::Zero();
     }
@@ -158,15 +176,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     const double z = std::min(a.z, b.z);
     return std::abs(a.z - b.z) < c.depth_abs + c.depth_rel * z * z;
   };
-  auto normal_dot = [&](std::size_t i, std::size_t j) {
-    const Point3f& a = N[i];
-    const Point3f& b = N[j];
-    return static_cast<double>(a.x * b.x + a.y * b.y + a.z * b.z);
-  };
   auto has_normal = [&](std::size_t i) { return N != nullptr && N[i].valid(); };
 
   // 1. The dominant plane: pixels on it (distance and normal) in large connected pieces.
   std::vector<std::uint8_t> on_plane(n, 0);
+  std::vector<std::uint8_t> usable(n, 0);
+  for (std::size_t i = 0; i < n; ++i) usable[i] = P[i].valid() && has_normal(i) ? 1 : 0;
   std::optional<PlaneFit> plane;
   if (d.plane) {
     plane = d.plane;
@@ -174,101 +189,178 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     plane = dominant_plane(d.cloud, d.normals);
   }
   if (plane) {
-    const double cos_max = std::cos(c.plane_angle_deg * kPi / 180.0);
-    const Eigen::Vector3d pn = plane->normal;
+    const auto cos_max = static_cast<float>(std::cos(c.plane_angle_deg * kPi / 180.0));
+    const auto pnx = static_cast<float>(plane->normal.x());
+    const auto pny = static_cast<float>(plane->normal.y());
+    const auto pnz = static_cast<float>(plane->normal.z());
+    const auto off = static_cast<float>(plane->offset);
+    const auto dist0 = static_cast<float>(c.plane_distance);
     for (std::size_t i = 0; i < n; ++i) {
-      if (!P[i].valid() || !has_normal(i)) continue;
-      const double dist = pn.x() * P[i].x + pn.y() * P[i].y + pn.z() * P[i].z + plane->offset;
-      const double dot = pn.x() * N[i].x + pn.y() * N[i].y + pn.z() * N[i].z;
-      if (std::abs(dist) < c.plane_distance + 2.0 * kinect_sigma_z(P[i].z) && dot > cos_max) {
-        on_plane[i] = 1;
-      }
+      if (!usable[i]) continue;
+      const float dist = pnx * P[i].x + pny * P[i].y + pnz * P[i].z + off;
+      const float dot = pnx * N[i].x + pny * N[i].y + pnz * N[i].z;
+      const float dz = P[i].z - 0.4f;
+      const float sigma = 0.0012f + 0.0019f * dz * dz;
+      on_plane[i] = std::abs(dist) < dist0 + 2.0f * sigma && dot > cos_max ? 1 : 0;
     }
   }
 
-  // 2. Smooth patches over the remaining pixels.
-  const double cos_smooth = std::cos(c.smooth_angle_deg * kPi / 180.0);
-  const double cos_crease = std::cos(c.crease_angle_deg * kPi / 180.0);
+  // 2. Smooth patches over the remaining pixels: one raster pass of union-find (each pixel joins
+  //    its left and upper neighbours; roots are the smallest index, so one forward pass
+  //    flattens the forest).
+  const auto cos_smooth = static_cast<float>(std::cos(c.smooth_angle_deg * kPi / 180.0));
+  const auto cos_crease = static_cast<float>(std::cos(c.crease_angle_deg * kPi / 180.0));
+  const auto dabs = static_cast<float>(c.depth_abs);
+  const auto drel = static_cast<float>(c.depth_rel);
+  auto depth_okf = [&](const Point3f& a, const Point3f& b) {
+    const float z = std::min(a.z, b.z);
+    return std::abs(a.z - b.z) < dabs + drel * z * z;
+  };
+  auto dotf = [&](std::size_t i, std::size_t j) {
+    return N[i].x * N[j].x + N[i].y * N[j].y + N[i].z * N[j].z;
+  };
   const int B = c.crease_baseline;
-  UnionFind uf(n);
-  std::vector<std::uint8_t> usable(n, 0);
-  for (std::size_t i = 0; i < n; ++i) usable[i] = P[i].valid() && has_normal(i) ? 1 : 0;
+  std::vector<std::uint32_t> parent(n);
+  auto find = [&](std::uint32_t a) {
+    while (parent[a] != a) {
+      parent[a] = parent[parent[a]];
+      a = parent[a];
+    }
+    return a;
+  };
   for (int y = 0; y < h; ++y) {
+    const bool wide_v = y - 1 - B >= 0 && y + B < h;
     for (int x = 0; x < w; ++x) {
-      const std::size_t i = at(x, y);
-      if (!usable[i]) continue;
-      // `step` is the pixel offset of the neighbour j; a crease is looked for on a wider
+      const std::size_t j = at(x, y);
+      parent[j] = static_cast<std::uint32_t>(j);
+      if (!usable[j]) continue;
+      // `i` is the earlier neighbour, `step` its offset; a crease is looked for on a wider
       // baseline (crease_baseline pixels either side) because the normals turn gradually across
       // a fold and adjacent pixels alone would let a patch leak round it.
-      auto try_join = [&](std::size_t j, std::ptrdiff_t step, bool wide_ok) {
-        if (!usable[j] || on_plane[i] != on_plane[j]) return;
-        if (!depth_ok(P[i], P[j])) return;
-        if (!on_plane[i]) {
-          if (normal_dot(i, j) < cos_smooth) return;
+      auto joins = [&](std::size_t i, std::size_t step, bool wide_ok) {
+        if (!usable[i] || on_plane[i] != on_plane[j]) return false;
+        if (!depth_okf(P[i], P[j])) return false;
+        if (!on_plane[j]) {
+          if (dotf(i, j) < cos_smooth) return false;
           if (wide_ok) {
-            const auto a = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(i) - step * B);
-            const auto b = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(j) + step * B);
-            if (usable[a] && usable[b] && normal_dot(a, b) < cos_crease) return;
+            const std::size_t a = i - step * static_cast<std::size_t>(B);
+            const std::size_t b = j + step * static_cast<std::size_t>(B);
+            if (usable[a] && usable[b] && dotf(a, b) < cos_crease) return false;
           }
         }
-        uf.unite(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+        return true;
       };
-      if (x + 1 < w) try_join(i + 1, 1, x - B >= 0 && x + 1 + B < w);
-      if (y + 1 < h) {
-        try_join(i + static_cast<std::size_t>(w), w, y - B >= 0 && y + 1 + B < h);
+      const bool left = x > 0 && joins(j - 1, 1, x - 1 - B >= 0 && x + B < w);
+      const bool up = y > 0 && joins(j - static_cast<std::size_t>(w), static_cast<std::size_t>(w), wide_v);
+      if (left) parent[j] = find(static_cast<std::uint32_t>(j - 1));
+      if (up) {
+        const std::uint32_t ru = find(static_cast<std::uint32_t>(j - static_cast<std::size_t>(w)));
+        if (!left) {
+          parent[j] = ru;
+        } else if (ru != parent[j]) {
+          const std::uint32_t lo = std::min(ru, parent[j]), hi = std::max(ru, parent[j]);
+          parent[hi] = lo;
+          parent[j] = lo;
+        }
       }
     }
   }
-  // Compact patch ids and statistics.
+  for (std::size_t i = 0; i < n; ++i) parent[i] = parent[parent[i]];
+  // Compact patch ids (in raster order of first pixel) and statistics.
   std::vector<std::uint32_t> patch(n, kNone);
-  std::vector<std::uint32_t> root_to_patch(n, kNone);
-  std::vector<PatchStats> stats;
+  struct Acc {
+    std::size_t pixels = 0;
+    double sp[3] = {0, 0, 0}, sn[3] = {0, 0, 0}, spp[6] = {0, 0, 0, 0, 0, 0};
+    float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
+  };
+  std::vector<Acc> acc;
   std::vector<std::uint8_t> patch_plane;
   for (std::size_t i = 0; i < n; ++i) {
     if (!usable[i]) continue;
-    const std::uint32_t r = uf.find(static_cast<std::uint32_t>(i));
-    if (root_to_patch[r] == kNone) {
-      root_to_patch[r] = static_cast<std::uint32_t>(stats.size());
-      stats.emplace_back();
+    const std::uint32_t r = parent[i];
+    std::uint32_t p;
+    if (r == i) {
+      p = static_cast<std::uint32_t>(acc.size());
+      acc.emplace_back();
       patch_plane.push_back(on_plane[i]);
+    } else {
+      p = patch[r];
     }
-    const std::uint32_t p = root_to_patch[r];
     patch[i] = p;
-    PatchStats& s = stats[p];
-    const Eigen::Vector3d v(P[i].x, P[i].y, P[i].z);
+    Acc& s = acc[p];
+    const double px = P[i].x, py = P[i].y, pz = P[i].z;
     ++s.pixels;
-    s.sum_p += v;
-    s.sum_n += Eigen::Vector3d(N[i].x, N[i].y, N[i].z);
-    s.sum_pp += v * v.transpose();
-    s.lo = s.lo.cwiseMin(v);
-    s.hi = s.hi.cwiseMax(v);
+    s.sp[0] += px;
+    s.sp[1] += py;
+    s.sp[2] += pz;
+    s.sn[0] += N[i].x;
+    s.sn[1] += N[i].y;
+    s.sn[2] += N[i].z;
+    s.spp[0] += px * px;
+    s.spp[1] += px * py;
+    s.spp[2] += px * pz;
+    s.spp[3] += py * py;
+    s.spp[4] += py * pz;
+    s.spp[5] += pz * pz;
+    s.lo[0] = std::min(s.lo[0], P[i].x);
+    s.lo[1] = std::min(s.lo[1], P[i].y);
+    s.lo[2] = std::min(s.lo[2], P[i].z);
+    s.hi[0] = std::max(s.hi[0], P[i].x);
+    s.hi[1] = std::max(s.hi[1], P[i].y);
+    s.hi[2] = std::max(s.hi[2], P[i].z);
   }
-  const std::size_t np = stats.size();
+  const std::size_t np = acc.size();
+  std::vector<PatchStats> stats(np);
+  for (std::size_t p = 0; p < np; ++p) {
+    const Acc& a = acc[p];
+    PatchStats& s = stats[p];
+    s.pixels = a.pixels;
+    s.sum_p = Eigen::Vector3d(a.sp[0], a.sp[1], a.sp[2]);
+    s.sum_n = Eigen::Vector3d(a.sn[0], a.sn[1], a.sn[2]);
+    s.sum_pp << a.spp[0], a.spp[1], a.spp[2], a.spp[1], a.spp[3], a.spp[4], a.spp[2], a.spp[4],
+        a.spp[5];
+    s.lo = Eigen::Vector3d(a.lo[0], a.lo[1], a.lo[2]);
+    s.hi = Eigen::Vector3d(a.hi[0], a.hi[1], a.hi[2]);
+  }
   // Noise leaves many tiny patches between the real surfaces; their pixels go to the nearest
   // large patch by breadth-first growth over depth-continuous neighbours (never across a depth
   // jump), so the large patches become neighbours and the merge step sees real boundaries. The
-  // statistics stay those of the core pixels.
+  // statistics stay those of the core pixels. Only pixels with a claimable neighbour seed the
+  // queue (the others never claim anything); entries are packed (x, y).
   {
-    std::vector<std::uint32_t> queue;
-    queue.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
       if (patch[i] != kNone && stats[patch[i]].pixels < c.min_patch_pixels) patch[i] = kNone;
-      if (patch[i] != kNone) queue.push_back(static_cast<std::uint32_t>(i));
+    }
+    auto claimable = [&](std::size_t i, std::size_t j) {
+      return patch[j] == kNone && P[j].valid() && on_plane[j] == on_plane[i] &&
+             depth_okf(P[i], P[j]);
+    };
+    std::vector<std::uint32_t> queue;
+    queue.reserve(n / 4);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t i = at(x, y);
+        if (patch[i] == kNone) continue;
+        if ((x > 0 && claimable(i, i - 1)) || (x + 1 < w && claimable(i, i + 1)) ||
+            (y > 0 && claimable(i, i - static_cast<std::size_t>(w))) ||
+            (y + 1 < h && claimable(i, i + static_cast<std::size_t>(w)))) {
+          queue.push_back(static_cast<std::uint32_t>(x) | (static_cast<std::uint32_t>(y) << 16));
+        }
+      }
     }
     for (std::size_t q = 0; q < queue.size(); ++q) {
-      const std::size_t i = queue[q];
-      const int x = static_cast<int>(i % static_cast<std::size_t>(w));
-      const int y = static_cast<int>(i / static_cast<std::size_t>(w));
-      auto grow = [&](std::size_t j) {
-        if (patch[j] != kNone || !P[j].valid() || on_plane[j] != on_plane[i]) return;
-        if (!depth_ok(P[i], P[j])) return;
+      const int x = static_cast<int>(queue[q] & 0xffffu);
+      const int y = static_cast<int>(queue[q] >> 16);
+      const std::size_t i = at(x, y);
+      auto grow = [&](std::size_t j, int xx, int yy) {
+        if (!claimable(i, j)) return;
         patch[j] = patch[i];
-        queue.push_back(static_cast<std::uint32_t>(j));
+        queue.push_back(static_cast<std::uint32_t>(xx) | (static_cast<std::uint32_t>(yy) << 16));
       };
-      if (x > 0) grow(i - 1);
-      if (x + 1 < w) grow(i + 1);
-      if (y > 0) grow(i - static_cast<std::size_t>(w));
-      if (y + 1 < h) grow(i + static_cast<std::size_t>(w));
+      if (x > 0) grow(i - 1, x - 1, y);
+      if (x + 1 < w) grow(i + 1, x + 1, y);
+      if (y > 0) grow(i - static_cast<std::size_t>(w), x, y - 1);
+      if (y + 1 < h) grow(i + static_cast<std::size_t>(w), x, y + 1);
     }
   }
 
@@ -448,28 +540,47 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
   for (std::size_t k = 0; k < outs.size() && k < max_regions; ++k) {
     group_label[outs[k].group] = static_cast<std::uint16_t>(k + 1);
   }
+  std::vector<std::uint16_t> patch_label(np, 0);
+  for (std::uint32_t p = 0; p < np; ++p) patch_label[p] = group_label[groups.find(p)];
   std::vector<std::uint16_t> labels(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (patch[i] != kNone) labels[i] = group_label[groups.find(patch[i])];
+    if (patch[i] != kNone) labels[i] = patch_label[patch[i]];
   }
   // 6. Valid pixels left without a label (no normal, dropped bits) take a depth-continuous
-  //    neighbour's label: two passes of growth, so borders are complete but nothing spreads far.
-  for (int pass = 0; pass < 3; ++pass) {
-    std::vector<std::uint16_t> next = labels;
+  //    neighbour's label: three passes of growth (each reads the labels of the previous pass),
+  //    so borders are complete but nothing spreads far. Only the interior pixels unlabelled at
+  //    the start are visited.
+  {
+    std::vector<std::uint32_t> open;
     for (int y = 1; y + 1 < h; ++y) {
       for (int x = 1; x + 1 < w; ++x) {
         const std::size_t i = at(x, y);
-        if (labels[i] != 0 || !P[i].valid()) continue;
+        if (labels[i] == 0 && P[i].valid()) open.push_back(static_cast<std::uint32_t>(i));
+      }
+    }
+    std::vector<std::pair<std::uint32_t, std::uint16_t>> next;
+    for (int pass = 0; pass < 3 && !open.empty(); ++pass) {
+      next.clear();
+      std::size_t keep = 0;
+      for (const std::uint32_t idx : open) {
+        const std::size_t i = idx;
+        std::uint16_t got = 0;
         for (std::size_t j :
-             {i - 1, i + 1, i - static_cast<std::size_t>(w), i + static_cast<std::size_t>(w)}) {
+             {i - 1u, i + 1u, i - static_cast<std::size_t>(w), i + static_cast<std::size_t>(w)}) {
           if (labels[j] != 0 && depth_ok(P[i], P[j])) {
-            next[i] = labels[j];
+            got = labels[j];
             break;
           }
         }
+        if (got) {
+          next.emplace_back(idx, got);
+        } else {
+          open[keep++] = idx;
+        }
       }
+      open.resize(keep);
+      for (const auto& [i, l] : next) labels[i] = l;
     }
-    labels.swap(next);
   }
 
   // 7. An object region enclosed by another (at least enclosed_share of its boundary, depth
@@ -478,8 +589,43 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
   std::vector<std::uint16_t> label_map(outs.size() + 1);
   std::iota(label_map.begin(), label_map.end(), std::uint16_t{0});
   {
-    std::unordered_map<std::uint32_t, std::size_t> border;  // (l << 16 | m) -> pairs
-    std::unordered_map<std::uint32_t, std::size_t> behind;  // pairs where l is farther than m
+    // Boundary pair counts (l, m) -> pairs, and pairs where l is farther than m: dense L x L
+    // tables (L = regions + 1, small in practice), a hash map beyond kDense.
+    const std::size_t L = outs.size() + 1;
+    constexpr std::size_t kDense = 1024;
+    const bool dense = L <= kDense;
+    std::vector<std::uint32_t> border_d(dense ? L * L : 0), behind_d(dense ? L * L : 0);
+    std::unordered_map<std::uint32_t, std::size_t> border_m, behind_m;
+    auto add = [&](std::uint16_t a, std::uint16_t b, bool is_behind) {
+      if (dense) {
+        ++border_d[a * L + b];
+        if (is_behind) ++behind_d[a * L + b];
+      } else {
+        ++border_m[(std::uint32_t{a} << 16) | b];
+        if (is_behind) ++behind_m[(std::uint32_t{a} << 16) | b];
+      }
+    };
+    auto border_of = [&](std::uint16_t a, std::uint16_t b) -> std::size_t {
+      if (dense) return border_d[a * L + b];
+      const auto it = border_m.find((std::uint32_t{a} << 16) | b);
+      return it == border_m.end() ? 0 : it->second;
+    };
+    auto behind_of = [&](std::uint16_t a, std::uint16_t b) -> std::size_t {
+      if (dense) return behind_d[a * L + b];
+      const auto it = behind_m.find((std::uint32_t{a} << 16) | b);
+      return it == behind_m.end() ? 0 : it->second;
+    };
+    // The same across small unlabelled gaps (pairs bridged over them).
+    std::unordered_map<std::uint32_t, std::size_t> gap_border, gap_behind;
+    auto add_gap = [&](std::uint16_t a, std::uint16_t b, bool is_behind) {
+      ++gap_border[(std::uint32_t{a} << 16) | b];
+      if (is_behind) ++gap_behind[(std::uint32_t{a} << 16) | b];
+    };
+    auto gap_of = [](const std::unordered_map<std::uint32_t, std::size_t>& t, std::uint16_t a,
+                     std::uint16_t b) -> std::size_t {
+      const auto it = t.find((std::uint32_t{a} << 16) | b);
+      return it == t.end() ? 0 : it->second;
+    };
     std::vector<std::size_t> total(outs.size() + 1, 0);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
@@ -489,23 +635,104 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
           const std::uint16_t a = l, b = labels[j];
           if (a == b) return;
           const bool both = a && b && P[i].valid() && P[j].valid();
+          const bool jump = both && !depth_ok(P[i], P[j]);
           if (a) {
             ++total[a];
-            ++border[(std::uint32_t{a} << 16) | b];
-            if (both && P[i].z > P[j].z && !depth_ok(P[i], P[j]))
-              ++behind[(std::uint32_t{a} << 16) | b];
+            add(a, b, jump && P[i].z > P[j].z);
           }
           if (b) {
             ++total[b];
-            ++border[(std::uint32_t{b} << 16) | a];
-            if (both && P[j].z > P[i].z && !depth_ok(P[i], P[j]))
-              ++behind[(std::uint32_t{b} << 16) | a];
+            add(b, a, jump && P[j].z > P[i].z);
           }
         };
         if (x + 1 < w) count(i + 1);
         if (y + 1 < h) count(i + static_cast<std::size_t>(w));
+        // Across a band of up to kGap unlabelled pixels (the shadow or dropout along a rim), for
+        // the container test: the next labelled pixel right and below.
+        if (l == 0 || !P[i].valid()) continue;
+        auto bridge = [&](std::size_t step, int room) {
+          if (room < 1 || labels[i + step] != 0) return;
+          for (int k = 2; k <= std::min(kGap + 1, room); ++k) {
+            const std::size_t j = i + step * static_cast<std::size_t>(k);
+            const std::uint16_t b = labels[j];
+            if (b == 0) continue;
+            if (b == l || !P[j].valid()) return;
+            const bool jump = !depth_ok(P[i], P[j]);
+            add_gap(l, b, jump && P[i].z > P[j].z);
+            add_gap(b, l, jump && P[j].z > P[i].z);
+            return;
+          }
+        };
+        bridge(1, w - 1 - x);
+        bridge(static_cast<std::size_t>(w), h - 1 - y);
       }
     }
+    // Geometry in the dominant plane's frame: height above it, u along the viewing direction
+    // projected onto it, v across.
+    Eigen::Vector3f gn = Eigen::Vector3f::Zero(), gu = Eigen::Vector3f::Zero(),
+                    gv = Eigen::Vector3f::Zero();
+    float goff = 0;
+    if (plane) {
+      gn = plane->normal.cast<float>();
+      goff = static_cast<float>(plane->offset);
+      gu = Eigen::Vector3f(0, 0, 1) - gn.z() * gn;
+      if (gu.norm() < 1e-3f) gu = Eigen::Vector3f(0, 1, 0) - gn.y() * gn;
+      gu.normalize();
+      gv = gn.cross(gu);
+    }
+    auto quantile = [](std::vector<float>& v, double q) {
+      const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+      return v[k];
+    };
+    auto inside_container = [&](std::uint16_t inner, std::uint16_t outer) {
+      std::vector<float> ih, iu, iv, oh, ou, ov;
+      Eigen::Vector3d isum = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint16_t q = label_map[labels[i]];
+        if ((q != inner && q != outer) || !P[i].valid()) continue;
+        const Eigen::Vector3f pt(P[i].x, P[i].y, P[i].z);
+        const float ht = gn.dot(pt) + goff, pu = gu.dot(pt), pv = gv.dot(pt);
+        if (q == inner) {
+          isum += pt.cast<double>();
+          ih.push_back(ht);
+          iu.push_back(pu);
+          iv.push_back(pv);
+        } else {
+          oh.push_back(ht);
+          ou.push_back(pu);
+          ov.push_back(pv);
+        }
+      }
+      if (ih.size() < c.min_region_pixels || oh.size() < c.min_region_pixels) return false;
+      // Concave seen from the camera (the surface recedes at its middle: normals lean towards
+      // the centroid), as the inside of a container is; a face or a convex object is not.
+      const Eigen::Vector3f icen = (isum / static_cast<double>(ih.size())).cast<float>();
+      double sdot = 0, sdist = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (label_map[labels[i]] != inner || !P[i].valid() || !has_normal(i)) continue;
+        const Eigen::Vector3f dp = Eigen::Vector3f(P[i].x, P[i].y, P[i].z) - icen;
+        sdot += dp.dot(Eigen::Vector3f(N[i].x, N[i].y, N[i].z));
+        sdist += dp.norm();
+      }
+      const double concavity = sdist > 0 ? sdot / sdist : 0.0;
+      if (concavity > -c.interior_concavity) return false;
+      const auto margin = static_cast<float>(c.interior_margin);
+      const float rim = quantile(oh, 0.99);
+      if (quantile(ih, 0.9) > rim + margin) return false;
+      // The footprint of the outer object: its lateral extent, and along u from its nearest
+      // point over at least its width (the far side is hidden).
+      std::vector<float> ovc = ov, ouc = ou;
+      const float v0 = quantile(ovc, 0.01), v1 = quantile(ovc, 0.99);
+      const float u0 = quantile(ouc, 0.01);
+      const float u1 = std::max(quantile(ouc, 0.99), u0 + (v1 - v0));
+      std::size_t in = 0;
+      for (std::size_t k = 0; k < iu.size(); ++k) {
+        in += iu[k] >= u0 - margin && iu[k] <= u1 + margin && iv[k] >= v0 - margin &&
+              iv[k] <= v1 + margin;
+      }
+      return static_cast<double>(in) >= c.interior_inside * static_cast<double>(iu.size());
+    };
     // Smallest first, so a region enclosed in an enclosed region ends in the outermost one.
     std::vector<std::uint16_t> order;
     for (std::size_t k = 0; k < outs.size(); ++k) {
@@ -517,17 +744,26 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     for (std::uint16_t l : order) {
       if (total[l] == 0) continue;
       for (std::uint16_t m = 1; m <= outs.size(); ++m) {
-        const auto it = border.find((std::uint32_t{l} << 16) | m);
-        if (it == border.end() || outs[m - 1u].plane ||
-            outs[m - 1u].pixels <= outs[l - 1u].pixels) {
-          continue;
+        const std::size_t shared = border_of(l, m);
+        if (outs[m - 1u].plane || (shared == 0 && gap_of(gap_border, l, m) == 0)) continue;
+        // The inside of an open container seen over its near rim: l is behind m along most of a
+        // substantial shared boundary, lies below m's rim (height above the dominant plane) and
+        // within m's footprint. Two separate objects cannot share a footprint, and an object
+        // occluded by m is seen above m's top or beside it, so they stay apart.
+        const std::size_t shared_gap = shared + gap_of(gap_border, l, m);
+        const std::size_t behind_gap = behind_of(l, m) + gap_of(gap_behind, l, m);
+        if (plane && 2 * behind_gap >= shared_gap &&
+            static_cast<double>(shared_gap) >= c.interior_share * static_cast<double>(total[l]) &&
+            inside_container(l, m)) {
+          label_map[l] = m;
+          break;
         }
+        if (outs[m - 1u].pixels <= outs[l - 1u].pixels) continue;
         // Seen over the encloser's rim: most of the shared boundary is a jump with l behind. A
         // box standing on a box is in front of (or in contact with) the one below, never behind.
-        const auto bh = behind.find((std::uint32_t{l} << 16) | m);
-        const std::size_t behind_pairs = bh == behind.end() ? 0 : bh->second;
-        if (static_cast<double>(it->second) >= c.enclosed_share * static_cast<double>(total[l]) &&
-            2 * behind_pairs >= it->second) {
+        const std::size_t behind_pairs = behind_of(l, m);
+        if (static_cast<double>(shared) >= c.enclosed_share * static_cast<double>(total[l]) &&
+            2 * behind_pairs >= shared) {
           label_map[l] = m;
           break;
         }

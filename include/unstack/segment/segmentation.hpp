@@ -81,6 +81,17 @@ struct SegmenterConfig {
   /// (depth jumps and holes included), and lies behind it along at least half of that shared
   /// boundary, is merged into it (the inside of a bowl seen over its near rim).
   double enclosed_share = 0.45;
+  /// The inside of an open container: an object region behind another along at least half of a
+  /// shared boundary that is at least interior_share of its own boundary, concave as seen from
+  /// the camera (mean of (p - centroid) . n / |p - centroid| below -interior_concavity), whose
+  /// 90th-percentile height above the dominant plane is below the other's rim (99th percentile)
+  /// + interior_margin and with at least interior_inside of its points within the other's
+  /// footprint (lateral extent, and along the view over at least its width; margin
+  /// interior_margin metres) is merged into it, whatever their sizes.
+  double interior_share = 0.15;
+  double interior_concavity = 0.1;
+  double interior_margin = 0.01;
+  double interior_inside = 0.8;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
   /// Incremental segmentation: the re-segmented window is the change's bounding box grown by
