@@ -627,10 +627,24 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
       return it == t.end() ? 0 : it->second;
     };
     std::vector<std::size_t> total(outs.size() + 1, 0);
+    // Pixel bounding box per label (updated at run ends only), for the container test.
+    std::vector<int> bx0(L, w), bx1(L, -1), by0(L, h), by1(L, -1);
+    auto extend = [&](std::uint16_t q, int x, int y) {
+      bx0[q] = std::min(bx0[q], x);
+      bx1[q] = std::max(bx1[q], x);
+      by0[q] = std::min(by0[q], y);
+      by1[q] = std::max(by1[q], y);
+    };
     for (int y = 0; y < h; ++y) {
+      extend(labels[at(0, y)], 0, y);
+      extend(labels[at(w - 1, y)], w - 1, y);
       for (int x = 0; x < w; ++x) {
         const std::size_t i = at(x, y);
         const std::uint16_t l = labels[i];
+        if (x + 1 < w && labels[i + 1] != l) {
+          extend(l, x, y);
+          extend(labels[i + 1], x + 1, y);
+        }
         auto count = [&](std::size_t j) {
           const std::uint16_t a = l, b = labels[j];
           if (a == b) return;
@@ -688,9 +702,23 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     auto inside_container = [&](std::uint16_t inner, std::uint16_t outer) {
       std::vector<float> ih, iu, iv, oh, ou, ov;
       Eigen::Vector3d isum = Eigen::Vector3d::Zero();
-      for (std::size_t i = 0; i < n; ++i) {
+      // Labels merged into inner / outer so far keep their own boxes: scan the union of all.
+      int x0 = w, x1 = -1, y0 = h, y1 = -1;
+      for (std::size_t q = 1; q < L; ++q) {
+        if (label_map[q] != inner && label_map[q] != outer) continue;
+        x0 = std::min(x0, bx0[q]);
+        x1 = std::max(x1, bx1[q]);
+        y0 = std::min(y0, by0[q]);
+        y1 = std::max(y1, by1[q]);
+      }
+      auto scan = [&](auto&& f) {
+        for (int y = y0; y <= y1; ++y) {
+          for (int x = x0; x <= x1; ++x) f(at(x, y));
+        }
+      };
+      scan([&](std::size_t i) {
         const std::uint16_t q = label_map[labels[i]];
-        if ((q != inner && q != outer) || !P[i].valid()) continue;
+        if ((q != inner && q != outer) || !P[i].valid()) return;
         const Eigen::Vector3f pt(P[i].x, P[i].y, P[i].z);
         const float ht = gn.dot(pt) + goff, pu = gu.dot(pt), pv = gv.dot(pt);
         if (q == inner) {
@@ -703,18 +731,18 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
           ou.push_back(pu);
           ov.push_back(pv);
         }
-      }
+      });
       if (ih.size() < c.min_region_pixels || oh.size() < c.min_region_pixels) return false;
       // Concave seen from the camera (the surface recedes at its middle: normals lean towards
       // the centroid), as the inside of a container is; a face or a convex object is not.
       const Eigen::Vector3f icen = (isum / static_cast<double>(ih.size())).cast<float>();
       double sdot = 0, sdist = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (label_map[labels[i]] != inner || !P[i].valid() || !has_normal(i)) continue;
+      scan([&](std::size_t i) {
+        if (label_map[labels[i]] != inner || !P[i].valid() || !has_normal(i)) return;
         const Eigen::Vector3f dp = Eigen::Vector3f(P[i].x, P[i].y, P[i].z) - icen;
         sdot += dp.dot(Eigen::Vector3f(N[i].x, N[i].y, N[i].z));
         sdist += dp.norm();
-      }
+      });
       const double concavity = sdist > 0 ? sdot / sdist : 0.0;
       if (concavity > -c.interior_concavity) return false;
       const auto margin = static_cast<float>(c.interior_margin);
@@ -975,10 +1003,16 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   std::uint16_t max_id = 0;
   for (const Region& r : previous.regions) max_id = std::max(max_id, r.id);
   const std::size_t nc = sc.regions.empty() ? 1 : sc.regions.back().id + 1u;
+  // Id tables sized by the ids in use (previous labels and fresh ids), not 65536 entries.
+  std::uint16_t max_label = max_id;
+  for (std::size_t i = 0; i < previous.labels.size(); ++i) {
+    max_label = std::max(max_label, prev[i]);
+  }
+  const std::size_t ids = std::min<std::size_t>(65536, std::size_t{max_label} + nc + 2);
   std::vector<std::size_t> total(nc, 0), unchanged(nc, 0);
   std::unordered_map<std::uint32_t, std::size_t> overlap;  // crop id << 16 | previous id
   std::unordered_map<std::uint32_t, std::size_t> inter;    // the same over all pixels
-  std::vector<std::size_t> prev_area(65536, 0);             // previous pixels in the crop
+  std::vector<std::size_t> prev_area(ids, 0);             // previous pixels in the crop
   for (int y = 0; y < chh; ++y) {
     const std::uint16_t* lr = sc.labels.row(y);
     const std::size_t o = static_cast<std::size_t>(cy0 + y) * W + static_cast<std::size_t>(cx0);
@@ -1003,8 +1037,8 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
       best[l] = static_cast<std::uint16_t>(key & 0xffffu);
     }
   }
-  std::vector<RegionKind> kind(65536, RegionKind::kObject);
-  std::vector<Eigen::Vector3d> normal(65536, Eigen::Vector3d::Zero());
+  std::vector<RegionKind> kind(ids, RegionKind::kObject);
+  std::vector<Eigen::Vector3d> normal(ids, Eigen::Vector3d::Zero());
   for (const Region& r : previous.regions) {
     kind[r.id] = r.kind;
     normal[r.id] = r.normal;
@@ -1022,7 +1056,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
       if (iou >= 0.5) matches.emplace_back(iou, key);
     }
     std::sort(matches.rbegin(), matches.rend());
-    std::vector<std::uint8_t> used(65536, 0);
+    std::vector<std::uint8_t> used(ids, 0);
     for (const auto& [iou, key] : matches) {
       const auto l = static_cast<std::uint16_t>(key >> 16);
       const auto p = static_cast<std::uint16_t>(key & 0xffffu);
@@ -1067,7 +1101,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   std::vector<std::uint16_t> out(previous.labels.data(), previous.labels.data() + previous.labels.size());
   std::vector<float> dout(previous.depth.data(), previous.depth.data() + previous.depth.size());
   // Previous regions that no changed pixel touches keep their pixels exactly.
-  std::vector<std::uint8_t> touched(65536, 0);
+  std::vector<std::uint8_t> touched(ids, 0);
   for (int y = by0; y <= by1; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * W;
     for (int x = bx0; x <= bx1; ++x) {
@@ -1076,22 +1110,116 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
     }
   }
   touched[0] = 1;
-  std::vector<std::uint8_t> affected(65536, 0);
+  std::vector<std::uint8_t> affected(ids, 0);
+  // Statistics change only through the replaced pixels: per id, the pixels and point sums
+  // removed (previous label and depth) and added (new label and depth), the box of the added
+  // ones, and whether a removed one lay on the previous 2D or 3D box (then the box is recomputed).
+  struct Delta {
+    std::ptrdiff_t pixels = 0;
+    double sum[3] = {0, 0, 0};
+    bool recompute = false;
+    int x0 = std::numeric_limits<int>::max(), y0 = std::numeric_limits<int>::max(), x1 = -1,
+        y1 = -1;
+    float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                   std::numeric_limits<float>::infinity()};
+    float hi[3] = {-std::numeric_limits<float>::infinity(),
+                   -std::numeric_limits<float>::infinity(),
+                   -std::numeric_limits<float>::infinity()};
+  };
+  std::vector<Delta> delta(ids);
+  std::vector<const Region*> prev_region(ids, nullptr);
+  for (const Region& r : previous.regions) {
+    if (r.id < ids) prev_region[r.id] = &r;
+  }
+  const auto ifx = static_cast<float>(1.0 / calib_.rgb.fx), ify = static_cast<float>(1.0 / calib_.rgb.fy);
+  const auto kcx = static_cast<float>(calib_.rgb.cx), kcy = static_cast<float>(calib_.rgb.cy);
   for (int y = py0; y <= py1; ++y) {
     const std::uint16_t* lr = sc.labels.row(y - cy0) + (px0 - cx0);
     const float* dr = d.depth.row(y - cy0) + (px0 - cx0);
     const std::size_t o = static_cast<std::size_t>(y) * W;
+    const float ry = (static_cast<float>(y) - kcy) * ify;
     for (int x = px0; x <= px1; ++x) {
       const std::size_t i = o + static_cast<std::size_t>(x);
-      if (!touched[out[i]]) continue;
-      affected[out[i]] = 1;
+      const std::uint16_t old_l = out[i];
+      if (!touched[old_l]) continue;
+      affected[old_l] = 1;
       const std::uint16_t l = lr[x - px0];
-      out[i] = l ? remap[l] : std::uint16_t{0};
-      affected[out[i]] = 1;
-      dout[i] = dr[x - px0];
+      const std::uint16_t new_l = l ? remap[l] : std::uint16_t{0};
+      out[i] = new_l;
+      affected[new_l] = 1;
+      const float rx = (static_cast<float>(x) - kcx) * ifx;
+      if (old_l) {
+        Delta& e = delta[old_l];
+        const float z = dout[i];
+        const Region* r = prev_region[old_l];
+        if (!(z > 0.0f) || !r) {
+          e.recompute = true;
+        } else {
+          const float pt[3] = {rx * z, ry * z, z};
+          --e.pixels;
+          for (int k = 0; k < 3; ++k) {
+            e.sum[k] -= pt[k];
+            if (pt[k] <= static_cast<float>(r->box_min[k]) || pt[k] >= static_cast<float>(r->box_max[k])) {
+              e.recompute = true;
+            }
+          }
+          if (x == r->x0 || x == r->x1 || y == r->y0 || y == r->y1) e.recompute = true;
+        }
+      }
+      const float zn = dr[x - px0];
+      dout[i] = zn;
+      if (new_l) {
+        Delta& e = delta[new_l];
+        if (!(zn > 0.0f)) {
+          e.recompute = true;
+        } else {
+          const float pt[3] = {rx * zn, ry * zn, zn};
+          ++e.pixels;
+          for (int k = 0; k < 3; ++k) {
+            e.sum[k] += pt[k];
+            e.lo[k] = std::min(e.lo[k], pt[k]);
+            e.hi[k] = std::max(e.hi[k], pt[k]);
+          }
+          e.x0 = std::min(e.x0, x);
+          e.x1 = std::max(e.x1, x);
+          e.y0 = std::min(e.y0, y);
+          e.y1 = std::max(e.y1, y);
+        }
+      }
     }
   }
   affected[0] = 0;
+  // Affected regions whose statistics follow from the delta need no pass over their pixels.
+  std::vector<Region> updated;
+  std::vector<std::uint8_t> by_delta(ids, 0);
+  for (std::size_t id = 1; id < ids; ++id) {
+    if (!affected[id]) continue;
+    const Region* r = prev_region[id];
+    const Delta& e = delta[id];
+    if (!r || e.recompute) continue;
+    const std::ptrdiff_t np = static_cast<std::ptrdiff_t>(r->pixels) + e.pixels;
+    affected[id] = 0;
+    by_delta[id] = 1;
+    if (np <= 0) continue;  // gone
+    Region u = *r;
+    u.pixels = static_cast<std::size_t>(np);
+    u.centroid = (r->centroid * static_cast<double>(r->pixels) +
+                  Eigen::Vector3d(e.sum[0], e.sum[1], e.sum[2])) /
+                 static_cast<double>(np);
+    if (e.x1 >= 0) {
+      u.x0 = std::min(u.x0, e.x0);
+      u.x1 = std::max(u.x1, e.x1);
+      u.y0 = std::min(u.y0, e.y0);
+      u.y1 = std::max(u.y1, e.y1);
+      for (int k = 0; k < 3; ++k) {
+        u.box_min[k] = std::min(u.box_min[k], static_cast<double>(e.lo[k]));
+        u.box_max[k] = std::max(u.box_max[k], static_cast<double>(e.hi[k]));
+      }
+    }
+    u.kind = kind[id];
+    u.normal = normal[id];
+    updated.push_back(u);
+  }
 
   // 4. Region statistics: unaffected regions are copied, affected ones recomputed over the
   //    union of their previous boxes and the window.
@@ -1137,8 +1265,9 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
       r.normal = normal[r.id];
     }
     for (const Region& r : previous.regions) {
-      if (!affected[r.id]) fresh.push_back(r);
+      if (!affected[r.id] && !by_delta[r.id]) fresh.push_back(r);
     }
+    fresh.insert(fresh.end(), updated.begin(), updated.end());
     std::sort(fresh.begin(), fresh.end(),
               [](const Region& a, const Region& b) { return a.id < b.id; });
     seg.regions = std::move(fresh);

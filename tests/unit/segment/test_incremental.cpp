@@ -58,6 +58,26 @@ TEST(SegmenterIncremental, SyntheticSequenceKeepsIdsOfUnchangedObjects) {
     }
     const Segmentation s0 = seg.segment(rec.frame(i0));
     const Segmentation s1 = seg.segment_incremental(rec.frame(i1), s0, MaskImage(w, h, mask));
+    // The region statistics (updated from the replaced pixels only) equal a full description
+    // of the stitched labels and depth.
+    {
+      const std::vector<Region> full =
+          describe_regions(s1.labels, depth_to_cloud(s1.depth, rec.info().calibration.rgb));
+      ASSERT_EQ(full.size(), s1.regions.size()) << "event frame " << e.frame;
+      for (std::size_t k = 0; k < full.size(); ++k) {
+        const Region& a = full[k];
+        const Region& b = s1.regions[k];
+        EXPECT_EQ(a.id, b.id);
+        EXPECT_EQ(a.pixels, b.pixels) << "region " << a.id;
+        EXPECT_EQ(a.x0, b.x0);
+        EXPECT_EQ(a.x1, b.x1);
+        EXPECT_EQ(a.y0, b.y0);
+        EXPECT_EQ(a.y1, b.y1);
+        EXPECT_LT((a.centroid - b.centroid).norm(), 1e-5) << "region " << a.id;
+        EXPECT_LT((a.box_min - b.box_min).norm(), 1e-6) << "region " << a.id;
+        EXPECT_LT((a.box_max - b.box_max).norm(), 1e-6) << "region " << a.id;
+      }
+    }
     std::map<std::uint16_t, std::size_t> area0, area1, in_mask;
     for (std::size_t i = 0; i < gt0.size(); ++i) {
       ++area0[gt0.data()[i]];
