@@ -199,7 +199,10 @@ LiveSource::LiveSource(LiveOptions options) : options_(std::move(options)) {
 }
 
 void LiveSource::start_reader() {
-  shared_ = std::make_shared<Shared>();
+  {
+    std::lock_guard lock(shared_mu_);  // interrupt() reads shared_ from another thread
+    shared_ = std::make_shared<Shared>();
+  }
   reader_ = std::make_unique<std::thread>(reader_main, shared_, options_);
 }
 
@@ -207,10 +210,13 @@ void LiveSource::stop_reader() {
   if (!reader_) return;
   std::unique_lock lock(shared_->m);
   shared_->stop = true;
-  // One event-loop slice is 100 ms; the timeout leaves room for libusb's own teardown.
-  const bool left =
-      shared_->cv.wait_for(lock, std::max(options_.timeout, std::chrono::milliseconds(500)),
-                           [&] { return shared_->exited; });
+  // One event-loop slice is 100 ms; the timeout leaves room for libusb's own teardown. An
+  // interrupted run (a signal) waits at most a second: a reader stuck in a stalled device (fakenect
+  // sleeps through a gap in its recording) is then abandoned rather than waited for.
+  const auto wait = interrupted_ ? std::min(options_.timeout, std::chrono::milliseconds(1000))
+                                 : options_.timeout;
+  const bool left = shared_->cv.wait_for(lock, std::max(wait, std::chrono::milliseconds(500)),
+                                         [&] { return shared_->exited; });
   lock.unlock();
   if (left) {
     reader_->join();
@@ -223,12 +229,26 @@ void LiveSource::stop_reader() {
 
 LiveSource::~LiveSource() { stop_reader(); }
 
+void LiveSource::interrupt() {
+  interrupted_ = true;
+  std::shared_ptr<Shared> s;
+  {
+    std::lock_guard lock(shared_mu_);
+    s = shared_;
+  }
+  if (!s) return;
+  // Under the mutex: a next() that checked the flag is then already waiting on the cv.
+  std::lock_guard lock(s->m);
+  s->cv.notify_all();
+}
+
 std::optional<Frame> LiveSource::next() {
   std::optional<Clock::time_point> reconnect_until;
   for (;;) {
     std::unique_lock lock(shared_->m);
     bool stalled = false;
     for (;;) {
+      if (interrupted_) return std::nullopt;  // the consumer says why it stopped
       if (!shared_->queue.empty()) {
         FrameData d = std::move(shared_->queue.front());
         shared_->queue.pop_front();
@@ -264,7 +284,8 @@ std::optional<Frame> LiveSource::next() {
     if (options_.on_stall == StallPolicy::kEndOfStream) return std::nullopt;
     if (options_.reconnect) {
       if (!reconnect_until) reconnect_until = Clock::now() + options_.reconnect_window;
-      while (Clock::now() < *reconnect_until && device_count() <= options_.device_index) {
+      while (Clock::now() < *reconnect_until && device_count() <= options_.device_index &&
+             !interrupted_) {
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
       }
       if (Clock::now() < *reconnect_until && !threads_abandoned()) {

@@ -44,6 +44,7 @@ nlohmann::json stats_json(const RunResult& r) {
           {"max_in_flight", r.max_in_flight},
           {"peak_in_flight", r.peak_in_flight},
           {"latency_ms", summary_json(r.latency)},
+          {"replan_latency_ms", summary_json(r.replan_latency)},
           {"stages", stages},
           {"counters", counters}};
 }
@@ -62,6 +63,7 @@ void write_profile_table(std::ostream& out, const RunResult& r) {
     row(r.stage_names[i], r.stages[i]);
   }
   row("capture-to-output", r.latency);
+  row("capture-to-replan", r.replan_latency);
   std::snprintf(
       line, sizeof line,
       "frames %llu, dropped %llu, replans %llu, failed %llu, %.3f s, %.1f frames/s, "

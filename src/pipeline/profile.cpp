@@ -52,6 +52,38 @@ void Profiler::record_stage(std::size_t stage, const FrameContext& ctx, Clock::t
   }
 }
 
+void Profiler::record_timing(const FrameContext::Timing& t) {
+  const double ms = ms_between(t.begin, t.end);
+  std::lock_guard lock(m_);
+  const std::size_t first = stage_ms_.size() - timing_names_.size();
+  std::size_t row = first;
+  while (row < stage_ms_.size() && timing_names_[row - first] != t.name) ++row;
+  if (row == stage_ms_.size()) {
+    timing_names_.push_back(t.name);
+    stage_ms_.emplace_back();
+  }
+  stage_ms_[row].push_back(ms);
+  if (keep_trace_) {
+    trace_.push_back({static_cast<std::uint32_t>(row), t.frame, t.admitted,
+                      ms_between(start_, t.begin) * 1000.0, ms * 1000.0, small_thread_id()});
+  }
+}
+
+void Profiler::record_replan(double latency_ms) {
+  std::lock_guard lock(m_);
+  replan_ms_.push_back(latency_ms);
+}
+
+LatencySummary Profiler::replan_summary() const {
+  std::lock_guard lock(m_);
+  return summarize(replan_ms_);
+}
+
+std::vector<std::string> Profiler::timing_names() const {
+  std::lock_guard lock(m_);
+  return timing_names_;
+}
+
 void Profiler::record_output(double latency_ms) {
   std::lock_guard lock(m_);
   output_ms_.push_back(latency_ms);

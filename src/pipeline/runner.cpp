@@ -45,10 +45,32 @@ std::vector<std::string> names_of(const Pipeline& p) {
   return names;
 }
 
+// What the runners record of a frame at the sink, after it was output.
+void record_frame(RunResult& r, Profiler& profiler, const FrameContext& ctx) {
+  profiler.record_output(ctx.latency_ms());
+  for (const auto& t : ctx.timings()) profiler.record_timing(t);
+  ++r.frames;
+  if (ctx.replanned()) {
+    ++r.replans;
+    profiler.record_replan(ctx.latency_ms() +
+                           std::chrono::duration<double, std::milli>(ctx.born() - ctx.plan_born()).count());
+  }
+  for (const auto& [k, v] : ctx.counters()) r.counters[k] += v;
+}
+
+// Background work of the stages (BackgroundStage) finishes before the run returns.
+void drain(const Pipeline& p) {
+  for (const auto& s : p.stages()) {
+    if (s.drain) s.drain();
+  }
+}
+
 void finish_result(RunResult& r, const Profiler& profiler, Clock::time_point start) {
   r.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
   r.stages = profiler.stage_summaries();
+  for (auto& n : profiler.timing_names()) r.stage_names.push_back(std::move(n));
   r.latency = profiler.output_summary();
+  r.replan_latency = profiler.replan_summary();
   r.trace = profiler.trace();
 }
 
@@ -82,13 +104,15 @@ RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Si
         r.error = std::current_exception();
         break;
       }
-      profiler.record_output(ctx.latency_ms());
-      ++r.frames;
-      if (ctx.replanned()) ++r.replans;
-      for (const auto& [k, v] : ctx.counters()) r.counters[k] += v;
+      record_frame(r, profiler, ctx);
     }
   } catch (...) {
     r.error = std::current_exception();  // from the source
+  }
+  try {
+    drain(pipeline);
+  } catch (...) {
+    if (!r.error) r.error = std::current_exception();
   }
   finish_result(r, profiler, start);
   return r;
@@ -188,10 +212,7 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
             try {
               m->ctx.set_latency_ms(latency_ms(m->ctx, o));
               if (sink) sink(m->ctx);
-              profiler.record_output(m->ctx.latency_ms());
-              ++r.frames;
-              if (m->ctx.replanned()) ++r.replans;
-              for (const auto& [k, v] : m->ctx.counters()) r.counters[k] += v;
+              record_frame(r, profiler, m->ctx);
             } catch (...) {
               ++r.failed;
               std::lock_guard lock(error_mu);
@@ -293,7 +314,17 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
     stop = true;
     cv.notify_all();
   }
-  arena.execute([&] { graph->wait_for_all(); });
+  // A reader blocked in a stalled live source returns now instead of at its watchdog.
+  source.interrupt();
+  arena.execute([&] {
+    graph->wait_for_all();
+    try {
+      drain(pipeline);
+    } catch (...) {
+      std::lock_guard lock(error_mu);
+      if (!stage_error) stage_error = std::current_exception();
+    }
+  });
   {
     // Every admitted frame has passed the sink (wait_for_all says so). Observing that through
     // `mu` as well makes the sink's writes to `r` visible to this thread in a way ThreadSanitizer

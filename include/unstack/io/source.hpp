@@ -37,6 +37,10 @@ class FrameSource {
   /// The next frame, or nothing at the end. Throws FrameError for a corrupt frame after moving past
   /// it (the caller may go on), InputError or DeviceError when the source cannot go on at all.
   virtual std::optional<Frame> next() = 0;
+  /// Asks a next() that is blocked, or about to block, in another thread to return nothing soon
+  /// (the consumer is stopping: a signal, --frames reached). Thread-safe; after it, next() ends
+  /// the stream. Sources whose next() never blocks for long keep this default, which does nothing.
+  virtual void interrupt() {}
 };
 
 class Recording : public FrameSource {

@@ -38,8 +38,16 @@ class Profiler {
   Profiler(std::size_t stages, bool keep_trace, Clock::time_point start);
   void record_stage(std::size_t stage, const FrameContext& ctx, Clock::time_point begin,
                     Clock::time_point end);
+  /// A call timed outside the runner (FrameContext::Timing): a row named `t.name` after the
+  /// pipeline's stages, made on first use; its trace track index is the row's.
+  void record_timing(const FrameContext::Timing& t);
   void record_output(double latency_ms);
+  /// Capture (of the frame the plan was made from) to the output of a frame carrying a new plan.
+  void record_replan(double latency_ms);
+  /// The pipeline's stages, then the rows record_timing() made, in order of first use.
   [[nodiscard]] std::vector<LatencySummary> stage_summaries() const;
+  [[nodiscard]] std::vector<std::string> timing_names() const;
+  [[nodiscard]] LatencySummary replan_summary() const;
   [[nodiscard]] LatencySummary output_summary() const;
   [[nodiscard]] std::vector<TraceEvent> trace() const;
 
@@ -49,6 +57,8 @@ class Profiler {
   bool keep_trace_;
   std::vector<std::vector<double>> stage_ms_;
   std::vector<double> output_ms_;
+  std::vector<double> replan_ms_;
+  std::vector<std::string> timing_names_;  // rows stage_ms_.size() - timing_names_.size() ...
   std::vector<TraceEvent> trace_;
 };
 

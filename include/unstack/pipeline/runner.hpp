@@ -66,9 +66,14 @@ struct RunResult {
   std::size_t max_in_flight = 1;
   std::size_t peak_in_flight = 0;  ///< the most frames ever admitted and not yet output
   RunnerKind runner = RunnerKind::kSequential;
+  /// The pipeline's stages, then the calls timed in the background (FrameContext::Timing, e.g.
+  /// "scene/segment"), each with its summary in `stages`.
   std::vector<std::string> stage_names;
   std::vector<LatencySummary> stages;  ///< per stage, in pipeline order
-  LatencySummary latency;              ///< capture to output
+  LatencySummary latency;              ///< capture to output, every frame
+  /// Frames carrying a new plan: from the capture of the frame the plan was made from (an earlier
+  /// one when the scene was re-segmented in the background) to this frame's output.
+  LatencySummary replan_latency;
   std::vector<TraceEvent> trace;
   std::exception_ptr error;  ///< the first source or stage error, rethrow after writing outputs
 };

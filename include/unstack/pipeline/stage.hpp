@@ -15,7 +15,10 @@
 //    different threads: process must not change the stage (make it const) or anything shared.
 //  - Stateful stages are called by one thread at a time, with frames in admission order, and no
 //    frame is skipped once admitted (the runners drop frames only before admission).
-//  - A stage owns no threads and does no timing: the runners time every call (profile.hpp).
+//  - A stage owns no threads and does no timing: the runners time every call (profile.hpp). The
+//    one exception is BackgroundStage (background_stage.hpp), which runs a sub-pipeline as a task
+//    in the runner's arena and times its calls itself (FrameContext::add_timing); a stage with a
+//    `drain()` member is drained by the runner after the last frame.
 //  - A stage reads the frame and earlier stages' outputs from the context and adds its own
 //    outputs (put) and event fields (event()); it never changes a value another stage put.
 #pragma once
@@ -26,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -102,6 +106,22 @@ class FrameContext {
     return counters_;
   }
 
+  /// A stage call made for this frame's outputs outside the runner's own timing (a background
+  /// sub-pipeline): the runner hands it to the profiler as a row and trace track of its own.
+  struct Timing {
+    std::string name;
+    std::uint64_t frame = 0;     ///< sequence number of the frame the call worked on
+    std::uint64_t admitted = 0;  ///< its admission number
+    Clock::time_point begin, end;
+  };
+  void add_timing(Timing t) { timings_.push_back(std::move(t)); }
+  [[nodiscard]] const std::vector<Timing>& timings() const noexcept { return timings_; }
+
+  /// A frame that carries a plan made from an earlier frame (a background re-segmentation) says
+  /// when that frame was captured: the re-plan latency runs from there (RunResult::replan_latency).
+  void set_plan_born(Clock::time_point t) noexcept { plan_born_ = t; }
+  [[nodiscard]] Clock::time_point plan_born() const noexcept { return plan_born_.value_or(born_); }
+
   /// Set by the runner just before the sink: milliseconds from capture to output.
   void set_latency_ms(double ms) noexcept { latency_ms_ = ms; }
   [[nodiscard]] double latency_ms() const noexcept { return latency_ms_; }
@@ -120,6 +140,8 @@ class FrameContext {
   nlohmann::json event_ = nlohmann::json::object();
   bool replanned_ = false;
   std::vector<std::pair<std::string, std::uint64_t>> counters_;
+  std::vector<Timing> timings_;
+  std::optional<Clock::time_point> plan_born_;
   double latency_ms_ = 0.0;
 };
 
@@ -135,6 +157,7 @@ struct StageSlot {
   std::string name;
   bool stateful = false;
   std::function<void(FrameContext&)> process;  // shares ownership of the stage object
+  std::function<void()> drain;                 // empty unless the stage has drain()
 };
 
 /// An ordered list of stages. Copies share the stage objects (and so their state): build a fresh
@@ -148,8 +171,10 @@ class Pipeline {
     for (const auto& s : stages_) {
       if (s.name == name) throw std::invalid_argument("Pipeline: two stages named " + name);
     }
+    std::function<void()> drain;
+    if constexpr (requires { owned->drain(); }) drain = [owned] { owned->drain(); };
     stages_.push_back({std::move(name), static_cast<bool>(S::kStateful),
-                       [owned](FrameContext& ctx) { owned->process(ctx); }});
+                       [owned](FrameContext& ctx) { owned->process(ctx); }, std::move(drain)});
     return *this;
   }
   [[nodiscard]] const std::vector<StageSlot>& stages() const noexcept { return stages_; }

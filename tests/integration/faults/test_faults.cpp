@@ -111,12 +111,9 @@ fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double g
 
 // A live source that stalls (fakenect on a dump with a 120 s gap after frame 20, watchdog 20 s):
 // SIGTERM while the stream is stalled ends the run with 130 (not the stall's 5) and valid JSON
-// lines. The reader blocked in the source is released by the watchdog, so the exit comes up to
-// --timeout after the signal (docs/HARDENING.md).
-// DISABLED: not yet passing here (on the loaded machine the first events came after the 6 s
-// watchdog; the 20 s version was not rebuilt in time to run). Run with
-// --gtest_also_run_disabled_tests.
-TEST(Faults, DISABLED_SignalWhileLiveStreamIsStalled) {
+// lines, well before the watchdog would fire: the runner interrupts the source, which wakes the
+// reader blocked in it (FrameSource::interrupt, docs/HARDENING.md).
+TEST(Faults, SignalWhileLiveStreamIsStalled) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   if (!fs::exists("/usr/lib/x86_64-linux-gnu/fakenect")) GTEST_SKIP() << "fakenect not installed";
   TempDir t;
@@ -134,7 +131,7 @@ TEST(Faults, DISABLED_SignalWhileLiveStreamIsStalled) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string e = testing::slurp(err);
   EXPECT_EQ(code, 130) << e;
-  EXPECT_LT(s, 20.0 + 10.0);
+  EXPECT_LT(s, 10.0) << e;  // the 20 s watchdog did not have to fire
   const auto events = valid_json_lines(out);
   EXPECT_GE(events.size(), 1u);
   EXPECT_LE(events.size(), 20u);

@@ -15,9 +15,11 @@
 // then end with std::_Exit after flushing its outputs. The CLI does exactly that.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -81,6 +83,9 @@ class LiveSource final : public FrameSource {
   /// throws DeviceError (StallPolicy::kError) or returns nothing (kEndOfStream). Throws
   /// DeviceError when libfreenect reports a read error.
   std::optional<Frame> next() override;
+  /// Wakes a next() waiting for a frame (a stalled Kinect): it returns nothing at once, and so
+  /// does every later call (stats().end_reason stays as it was: the consumer knows why it stopped).
+  void interrupt() override;
   [[nodiscard]] LiveStats stats() const;
 
   /// Number of Kinects libfreenect sees (0 when it cannot even initialise).
@@ -104,6 +109,8 @@ class LiveSource final : public FrameSource {
   std::unique_ptr<std::thread> reader_;
   std::uint64_t next_sequence_ = 0;
   LiveStats stats_;
+  std::atomic<bool> interrupted_{false};
+  std::mutex shared_mu_;  // guards replacing shared_ against interrupt()
 };
 
 }  // namespace unstack
