@@ -78,7 +78,7 @@ int run_live(const LiveCliOptions& o) {
   {
     LiveSource source(lo);  // throws DeviceError (exit 5) when there is no Kinect
     pipeline::Pipeline p =
-        pipeline::make_frame_pipeline(pipeline_config(o.pipeline, source.info().calibration));
+        pipeline::make_frame_pipeline(pipeline_config(o.pipeline, source.info().calibration, true));
     PlanEventWriter plan_events(o.pipeline.events);
 
     pipeline::RunOptions ro;

@@ -41,7 +41,7 @@ struct ReplayCliOptions {
 // live), as fast as possible drops nothing.
 int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const SourceInfo& info,
                         double speed, std::size_t expected_frames) {
-  pipeline::Pipeline p = pipeline::make_frame_pipeline(pipeline_config(o.pipeline, info.calibration));
+  pipeline::Pipeline p = pipeline::make_frame_pipeline(pipeline_config(o.pipeline, info.calibration, speed > 0));
   PlanEventWriter plan_events(o.pipeline.events);
   pipeline::RunOptions ro;
   ro.runner = o.runner == "seq" ? pipeline::RunnerKind::kSequential : pipeline::RunnerKind::kGraph;

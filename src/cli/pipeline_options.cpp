@@ -9,7 +9,7 @@ namespace unstack::cli {
 
 void add_pipeline_options(CLI::App& app, PipelineCliOptions& o) {
   app.add_option("--stages", o.stages,
-                 "full (depth, change, smooth, segment, target, plan) or depth (registration "
+                 "full (depth, change, smooth, segment, structure, target, plan) or depth (registration "
                  "only)")
       ->capture_default_str()
       ->check(CLI::IsMember({"full", "depth"}));
@@ -28,9 +28,17 @@ void add_pipeline_options(CLI::App& app, PipelineCliOptions& o) {
                  "Frames without motion before a changed scene is re-planned")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  app.add_option("--scene-jobs", o.scene_jobs,
+                 "Where a changed scene is re-segmented: background (the frames behind it never "
+                 "wait; the new plan comes a few frames later), inline (every frame waits for its "
+                 "own; outputs equal the sequential runner's) or auto (background when frames are "
+                 "paced: live, --rate other than max)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "background", "inline"}));
 }
 
-pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Calibration& calibration) {
+pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Calibration& calibration,
+                                         bool paced) {
   pipeline::PipelineConfig c;
   c.calibration = calibration;
   c.level = o.stages == "depth" ? pipeline::PipelineLevel::kDepth : pipeline::PipelineLevel::kFull;
@@ -39,6 +47,7 @@ pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Cali
   c.plan.model = pipeline::parse_support_model(o.model);
   c.plan.models_dir = o.models;
   c.change.settle_frames = o.settle_frames;
+  c.async_scene = o.scene_jobs == "background" || (o.scene_jobs == "auto" && paced);
   return c;
 }
 

@@ -21,13 +21,16 @@ struct PipelineCliOptions {
   std::string templates;        ///< folder of the templates; empty = config/templates
   std::string events;           ///< plan events (JSON lines) to this file, "-" = stdout
   int settle_frames = 4;
+  std::string scene_jobs = "auto";  ///< auto | background | inline
 };
 
 void add_pipeline_options(CLI::App& app, PipelineCliOptions& options);
 
-/// The pipeline configuration for frames of `calibration`.
+/// The pipeline configuration for frames of `calibration`. `paced`: frames arrive at their own
+/// rate and are dropped when the graph is busy (live, paced replay): --scene-jobs auto then
+/// re-segments in the background.
 [[nodiscard]] pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& options,
-                                                       const Calibration& calibration);
+                                                       const Calibration& calibration, bool paced);
 
 /// Writes one JSON line per plan event (a frame that re-planned), flushed line by line, so the
 /// file is valid JSON lines up to the last event even when the run is interrupted.

@@ -28,7 +28,8 @@ ChangeStage::ChangeStage(change::ChangeConfig config) : monitor_(config) {}
 
 void ChangeStage::process(FrameContext& ctx) {
   const auto& depth = ctx.at<RegisteredDepth>().depth;
-  SceneChange out{monitor_.update(depth)};
+  SceneChange out{monitor_.update(depth), reference_};
+  if (out.verdict.replan) reference_ = ctx.admitted();
   ctx.event()["scene"] = std::string(change::to_string(out.verdict.state));
   if (out.verdict.vs_reference.any()) ctx.event()["changed"] = blobs_json(out.verdict.vs_reference);
   if (out.verdict.state == change::SceneState::kStatic) ctx.count("static_frames");
@@ -66,7 +67,8 @@ void SegmentStage::process(FrameContext& ctx) {
         f.rgb() ? *f.rgb() : RgbImage::filled(d.depth.width(), d.depth.height(), {128, 128, 128});
     const bool incremental = current_.segmentation != nullptr &&
                              change.verdict.state == change::SceneState::kSettled &&
-                             !change.verdict.vs_reference.mask.empty();
+                             !change.verdict.vs_reference.mask.empty() &&
+                             change.reference == segmented_from_;
     auto seg = std::make_shared<const Segmentation>(
         incremental ? segmenter_.segment_incremental(f, *current_.segmentation,
                                                      change.verdict.vs_reference.mask)
@@ -100,6 +102,7 @@ void SegmentStage::process(FrameContext& ctx) {
     out.versions = std::move(versions);
     out.fresh = true;
     out.incremental = incremental;
+    segmented_from_ = ctx.admitted();
     current_ = out;
     current_.fresh = false;
   }

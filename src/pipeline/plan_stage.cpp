@@ -104,13 +104,19 @@ struct PlanStage::State {
   // (supported id, version, supporter id, version) -> answer, across frames
   std::map<CachedClassifier::Key, support::PairResult> pairs;
   PairCacheStats cache;
-  std::map<std::uint16_t, classify::StructurePrediction> structure;
-  std::shared_ptr<const std::map<std::uint16_t, RegionStructure>> structure_out;
   std::shared_ptr<const plan::FramePlan> plan;
   std::shared_ptr<const Segmentation> planned_segmentation;
-  std::shared_ptr<const Segmentation> classified_segmentation;  // the structure classes' one
   std::vector<std::uint16_t> planned_target;
 };
+
+void SceneGeometryStage::process(FrameContext& ctx) {
+  const auto& seg = ctx.at<SceneSegmentation>();
+  if (seg.segmentation && seg.depth && seg.segmentation != current_.of) {
+    current_.scene = std::make_shared<const support::Scene>(support::build_scene(*seg.segmentation, *seg.depth));
+    current_.of = seg.segmentation;
+  }
+  ctx.put(current_);
+}
 
 PairCacheStats PlanStage::cache_stats() const noexcept { return state_->cache; }
 
@@ -119,8 +125,6 @@ PlanStage::PlanStage(PlanStageConfig config)
   const auto model_path = [&](const std::filesystem::path& fallback) {
     return config_.models_dir.empty() ? fallback : config_.models_dir / fallback.filename();
   };
-  structure_ = std::make_shared<const classify::StructureClassifier>(
-      classify::StructureClassifier::load(model_path(classify::default_structure_model())));
   if (config_.model != SupportModelKind::kGeometric) {
     learned_ = std::make_shared<const classify::LearnedSupportModel>(
         classify::LearnedSupportModel::load(model_path(classify::default_support_model())));
@@ -131,7 +135,8 @@ void PlanStage::process(FrameContext& ctx) {
   State& st = *state_;
   const auto& seg = ctx.at<SceneSegmentation>();
   const TargetOut* tgt = ctx.get<TargetOut>();
-  PlanOut out{st.plan, st.structure_out, false};
+  const auto& structure = ctx.at<SceneStructure>();
+  PlanOut out{st.plan, structure.classes, false};
   auto keep = [&](const char* why) {
     ctx.event()["plan_state"] = why;
     if (st.plan) ctx.event()["order"] = st.plan->order;
@@ -140,28 +145,6 @@ void PlanStage::process(FrameContext& ctx) {
   if (!seg.segmentation || !seg.depth) return keep("no-scene");
 
   const bool new_scene = seg.segmentation != st.planned_segmentation;
-  if (seg.segmentation != st.classified_segmentation) {
-    st.classified_segmentation = seg.segmentation;
-    // Structure classes of the regions of a new segmentation.
-    st.structure.clear();
-    const RgbImage rgb = ctx.frame().rgb() ? *ctx.frame().rgb()
-                                           : RgbImage::filled(seg.depth->depth.width(),
-                                                              seg.depth->depth.height(),
-                                                              {128, 128, 128});
-    for (const auto& p : structure_->predict(*seg.segmentation, *seg.depth, rgb)) {
-      st.structure[p.id] = p;
-    }
-    nlohmann::json s = nlohmann::json::object();
-    auto classes = std::make_shared<std::map<std::uint16_t, RegionStructure>>();
-    for (const auto& [id, p] : st.structure) {
-      const std::string name(structure_class_name(p.cls));
-      s[std::to_string(id)] = {{"class", name}, {"p", p.probability}};
-      (*classes)[id] = {name, p.probability};
-    }
-    st.structure_out = classes;
-    out.structure = classes;
-    ctx.event()["structure"] = std::move(s);
-  }
   if (tgt == nullptr) {
     st.planned_segmentation = seg.segmentation;
     return keep("no-target");
@@ -183,15 +166,22 @@ void PlanStage::process(FrameContext& ctx) {
 
   // Re-plan: the scene of this segmentation (target regions merged) with the structure classes,
   // the configured model over it behind the pair cache, and the planner.
-  const Segmentation merged = merge_regions(*seg.segmentation, target_regions);
-  support::Scene scene = support::build_scene(merged, *seg.depth);
+  // A target in one region: the scene built with the segmentation (SceneGeometryStage); a split
+  // one: its regions merged first.
+  const SceneGeometry* geometry = ctx.get<SceneGeometry>();
+  support::Scene scene =
+      target_regions.size() == 1 && geometry != nullptr && geometry->of == seg.segmentation
+          ? *geometry->scene
+          : support::build_scene(merge_regions(*seg.segmentation, target_regions), *seg.depth);
   const std::uint16_t target_id = target_regions.front();
   std::vector<std::uint16_t> labels;
   std::vector<std::uint64_t> versions;
   for (support::RegionId i = 0; i < scene.size(); ++i) {
     auto& r = scene.regions[i];
-    if (const auto sc = st.structure.find(r.label); sc != st.structure.end()) {
-      r.structure = classify::to_support(sc->second.cls);
+    if (structure.classes && structure.of == seg.segmentation) {
+      if (const auto sc = structure.classes->find(r.label); sc != structure.classes->end()) {
+        r.structure = classify::to_support(sc->second.cls);
+      }
     }
     if (r.label == target_id) r.structure = support::StructureClass::kGraspable;
     labels.push_back(r.label);

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string_view>
 
 #include "unstack/change/change_detector.hpp"
@@ -27,6 +28,9 @@ namespace unstack::pipeline {
 /// Output of ChangeStage.
 struct SceneChange {
   change::MonitorVerdict verdict;
+  /// Admission number of the reference frame `verdict.vs_reference` compares with (the frame of
+  /// the previous re-plan); none on the first frame.
+  std::optional<std::uint64_t> reference;
 };
 
 /// Output of SmoothStage, on frames whose verdict asks for a re-plan only.
@@ -59,6 +63,7 @@ class ChangeStage {
 
  private:
   change::SceneMonitor monitor_;
+  std::optional<std::uint64_t> reference_;
 };
 
 /// Stateless: the depth stage (depth/depth_stage.hpp) on frames that re-plan; nothing otherwise.
@@ -74,8 +79,10 @@ class SmoothStage {
 };
 
 /// Stateful: segments the first frame, re-segments the changed area after a settled change (region
-/// ids of unchanged regions stay), and hands the current segmentation on otherwise. Event fields
-/// "regions" (count) and "segmented" ("full", "incremental" or "reused").
+/// ids of unchanged regions stay), and hands the current segmentation on otherwise. Incremental
+/// only when the change mask is relative to the frame the current segmentation was made from (a
+/// background scene job can skip a superseded re-plan; then the frame is segmented in full).
+/// Event fields "regions" (count) and "segmented" ("full", "incremental" or "reused").
 class SegmentStage {
  public:
   static constexpr bool kStateful = true;
@@ -86,6 +93,7 @@ class SegmentStage {
  private:
   Segmenter segmenter_;
   SceneSegmentation current_;
+  std::optional<std::uint64_t> segmented_from_;  // admission number of current_'s frame
   std::uint64_t next_version_ = 1;
 };
 

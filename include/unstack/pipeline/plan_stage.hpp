@@ -1,7 +1,7 @@
 // The plan stage of the product pipeline, after segmentation and the target
 // (perception_stages.hpp, target_stage.hpp):
 //
-//   plan (stateful)     structure classes, support relations and the removal order, re-planned
+//   plan (stateful)     support relations and the removal order, re-planned
 //                       only when the segmentation changed or the target moved to other regions;
 //                       pair answers are cached by (region id, region version), so a re-plan after
 //                       a local change asks the classifier only about pairs with a changed region.
@@ -17,13 +17,17 @@
 #include <vector>
 
 #include "unstack/pipeline/stage.hpp"
+#include "unstack/pipeline/structure_stage.hpp"
 #include "unstack/plan/frame_plan.hpp"
 #include "unstack/support/relations.hpp"
 
 namespace unstack::classify {
-class StructureClassifier;
 class LearnedSupportModel;
 }  // namespace unstack::classify
+
+namespace unstack::support {
+struct Scene;
+}  // namespace unstack::support
 
 namespace unstack::pipeline {
 
@@ -39,23 +43,38 @@ enum class SupportModelKind : std::uint8_t {
 
 struct PlanStageConfig {
   SupportModelKind model = SupportModelKind::kFused;
-  /// Folder of structure.yml and support.yml; empty = the installed config/models.
+  /// Folder of support.yml (and structure.yml, for the structure stage); empty = the installed
+  /// config/models.
   std::filesystem::path models_dir;
   plan::PlanOptions options;
 };
 
-/// A region's structure class as the plan stage found it.
-struct RegionStructure {
-  std::string name;  ///< "floor", "wall", "furniture", "graspable", "other"
-  double probability = 0.0;
-};
-
 /// Output of PlanStage: the plan in force (null before the first plan or without a target) and the
-/// structure classes of the segmentation in force, by region id.
+/// structure classes of the segmentation in force, by region id (StructureStage's).
 struct PlanOut {
   std::shared_ptr<const plan::FramePlan> plan;
   std::shared_ptr<const std::map<std::uint16_t, RegionStructure>> structure;
   bool fresh = false;  ///< made on this frame
+};
+
+/// Output of SceneGeometryStage, on every frame: the support scene (support/scene.hpp: regions in
+/// the gravity frame, contacts, depth gaps) of the segmentation in force, every region as is.
+struct SceneGeometry {
+  std::shared_ptr<const support::Scene> scene;
+  std::shared_ptr<const Segmentation> of;  ///< the segmentation it was built from
+};
+
+/// Stateful: builds the support scene once per segmentation, before the target is known, so that
+/// the plan stage only has to merge a split target (rare) and classify. With background
+/// re-segmentation (stages.hpp) this runs in the scene job, off the frame path.
+class SceneGeometryStage {
+ public:
+  static constexpr bool kStateful = true;
+  [[nodiscard]] std::string_view name() const { return "geometry"; }
+  void process(FrameContext& ctx);
+
+ private:
+  SceneGeometry current_;
 };
 
 /// Counts of the pair cache, for tests and the profile.
@@ -64,8 +83,8 @@ struct PairCacheStats {
   std::uint64_t misses = 0;
 };
 
-/// Stateful. Without a target stage in the pipeline it plans nothing and reports the regions'
-/// structure classes only. Event fields: "structure" (per region id), "plan" (N.plan.json form,
+/// Stateful; after the structure stage (SceneStructure). Without a target stage in the pipeline it
+/// plans nothing. Event fields: "plan" (N.plan.json form,
 /// on frames that re-planned), "order" (the order in force, every frame), "plan_state"
 /// ("new", "kept", "target-lost", "no-target", "no-scene", "error" with "plan_error": a frame
 /// that cannot be planned keeps the plan in force and the stream running).
@@ -82,7 +101,6 @@ class PlanStage {
  private:
   struct State;
   PlanStageConfig config_;
-  std::shared_ptr<const classify::StructureClassifier> structure_;
   std::shared_ptr<const classify::LearnedSupportModel> learned_;
   std::shared_ptr<State> state_;
 };

@@ -1,10 +1,17 @@
 // The product's pipeline: the one composition of stages that `unstack live` and `unstack replay`
 // both run, so that a stage added here reaches every way of running frames.
 //
-//   depth -> change -> smooth -> segment [-> target] -> plan        (PipelineLevel::kFull)
-//   depth                                                          (PipelineLevel::kDepth)
+//   depth -> change -> smooth -> segment -> structure [-> target] -> plan    (kFull)
+//   depth -> change -> scene[smooth -> segment -> structure] [-> target] -> plan
+//                                                          (kFull with async_scene: live, paced)
+//   depth                                                                    (kDepth)
 //
-// perception_stages.hpp and plan_stage.hpp describe each stage and what it reuses.
+// With `async_scene` the re-segmentation after a settled change runs as a background job
+// (background_stage.hpp): the frames behind it go on with the scene in force and are never held
+// up, and the first frame after the job publishes the new scene, which the target stage and the
+// plan stage then use. Without it (as fast as possible, tests) every frame waits for its own
+// re-segmentation, so the outputs are the sequential runner's exactly.
+// perception_stages.hpp, structure_stage.hpp and plan_stage.hpp describe each stage.
 #pragma once
 
 #include <optional>
@@ -35,6 +42,8 @@ struct PipelineConfig {
   std::optional<std::string> target;
   std::string templates_dir;  ///< empty: the installed config/templates
   PlanStageConfig plan;
+  /// Re-segment in the background (live and paced replay: frames must never wait for it).
+  bool async_scene = false;
 };
 
 /// The stages every frame goes through, in order.

@@ -201,7 +201,8 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   TempDir t;
   // The whole product pipeline, with a target, so that every stage has a track.
   const auto r = run(under_fakenect(testing::real_data("openiss-desk"),
-                                    "--timeout 0.3 --no-events --target px:320,240 --trace " +
+                                    "--timeout 0.3 --no-events --scene-jobs inline --target px:320,240 "
+                                    "--trace " +
                                         (t / "trace.json").string() + " --stats " +
                                         (t / "s.json").string()),
                      t);
@@ -211,7 +212,11 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   const auto trace = nlohmann::json::parse(in);
   std::ifstream sin(t / "s.json");
   const auto stats = nlohmann::json::parse(sin);
-  const std::vector<std::string> stages{"depth", "change", "smooth", "segment", "target", "plan"};
+  // --scene-jobs inline: every stage runs once per output frame (how many background jobs finish
+  // within a 1.6 s recording depends on the machine; their rows are tested in
+  // tests/unit/pipeline/test_background_stage.cpp).
+  const std::vector<std::string> stages{"depth",     "change",   "smooth", "segment",
+                                        "structure", "geometry", "target", "plan"};
   std::map<std::string, std::set<std::uint64_t>> frames_of;
   std::set<std::string> named;
   for (const auto& e : trace["traceEvents"]) {

@@ -100,14 +100,22 @@ TEST(PerceptionStages, DepthLevelIsRegistrationOnly) {
   const Pipeline q = make_frame_pipeline(full);
   std::vector<std::string> names;
   for (const auto& s : q.stages()) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"depth", "change", "smooth", "segment", "plan"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"depth", "change", "smooth", "segment", "structure",
+                                      "geometry", "plan"}));
   PipelineConfig targeted;
   targeted.target = "px:320,240";
   std::vector<std::string> with_target;
   const Pipeline t = make_frame_pipeline(targeted);
   for (const auto& s : t.stages()) with_target.push_back(s.name);
-  EXPECT_EQ(with_target,
-            (std::vector<std::string>{"depth", "change", "smooth", "segment", "target", "plan"}));
+  EXPECT_EQ(with_target, (std::vector<std::string>{"depth", "change", "smooth", "segment",
+                                                    "structure", "geometry", "target", "plan"}));
+  // Re-segmenting in the background: the three scene stages are one stage of the frame path.
+  targeted.async_scene = true;
+  std::vector<std::string> async_names;
+  const Pipeline a = make_frame_pipeline(targeted);
+  for (const auto& s : a.stages()) async_names.push_back(s.name);
+  EXPECT_EQ(async_names, (std::vector<std::string>{"depth", "change", "scene", "target", "plan"}));
 }
 
 }  // namespace
