@@ -26,7 +26,12 @@ if(UNSTACK_SANITIZE_ADDRESS AND UNSTACK_SANITIZE_THREAD)
   message(FATAL_ERROR "UNSTACK_SANITIZE_ADDRESS and UNSTACK_SANITIZE_THREAD exclude each other")
 endif()
 if(UNSTACK_SANITIZE_ADDRESS)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -fno-sanitize=vptr: oneTBB's flow graph frees its tasks through a downcast in its headers
+  # (destruct_and_deallocate, _flow_graph_impl.h) that the vptr check reports as "invalid vptr"
+  # on every run of the graph (Debian's libtbb is not instrumented); a vptr_check suppression
+  # does not catch it. Every other UBSan check stays on and fatal.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(UNSTACK_SANITIZE_THREAD)
