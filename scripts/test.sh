@@ -51,7 +51,10 @@ if [ "$do_asan" = "1" ]; then
   cmake --build build-asan -j "$jobs"
   # detect_leaks: LeakSanitizer too. The soak test measures the Release binary's memory; under ASan
   # it would measure ASan's quarantine, so it is left out here.
-  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1" \
+  # No strict_string_checks: Debian's fakenect library (loaded into unstack by the live tests) calls
+  # strchr on a frame buffer that is not NUL-terminated, which strict checking reports as a
+  # heap-buffer-overflow in freenect_process_events (docs/HARDENING.md, "Sanitizers").
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1" \
   UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     ctest --test-dir build-asan --output-on-failure --timeout 900 -j "$jobs" -E '^test_soak\.'
   end asan
