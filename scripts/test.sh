@@ -63,14 +63,16 @@ fi
 if [ "$do_tsan" = "1" ]; then
   begin tsan
   [ -f build-tsan/build.ninja ] || cmake --preset tsan >/dev/null
-  # Only what the pipeline tests need: the CLI they run and their test programs.
-  cmake --build build-tsan -j "$jobs" --target unstack test_pipeline test_background_stage test_replan test_live test_faults fakenect_probe
   # Debian's libtbb.so is not built with -fsanitize=thread: its scheduler's synchronisation is
   # invisible to TSan, so task memory it recycles looks like races. tsan.supp suppresses only
-  # frames of oneTBB (docs/PIPELINE.md, docs/HARDENING.md); a race between two unstack frames fails.
-  TSAN_OPTIONS="suppressions=$PWD/tests/unit/pipeline/tsan.supp:halt_on_error=1:second_deadlock_stack=1" \
-    ctest --test-dir build-tsan --output-on-failure --timeout 900 -j "$jobs" \
-      -R '^(test_pipeline|test_background_stage|test_replan|test_live|test_faults)\.'
+  # frames of oneTBB, and libOpenNI2's own mutex misuse at start-up (docs/PIPELINE.md,
+  # docs/HARDENING.md); a race between two unstack frames fails. Exported before the build:
+  # gtest discovery runs every test program once at build time.
+  export TSAN_OPTIONS="suppressions=$PWD/tests/unit/pipeline/tsan.supp:halt_on_error=1:second_deadlock_stack=1"
+  # Only what the pipeline tests need: the CLI they run and their test programs.
+  cmake --build build-tsan -j "$jobs" --target unstack test_pipeline test_background_stage test_replan test_live test_faults fakenect_probe
+  ctest --test-dir build-tsan --output-on-failure --timeout 900 -j "$jobs" \
+    -R '^(test_pipeline|test_background_stage|test_replan|test_live|test_faults)\.'
   end tsan
 fi
 
