@@ -362,7 +362,7 @@ int run_scaling(const EvalCliOptions& o) {
   }
   if (!o.json.empty()) {
     nlohmann::ordered_json j{{"classifier", o.classifier}, {"scaling", rows}};
-    std::ofstream(o.json) << j.dump(2) << "\n";
+    write_json_file(o.json, j);
   }
   return 0;
 }
@@ -474,7 +474,7 @@ int run_eval(const EvalCliOptions& o) {
     print_cell(key.substr(0, bar), key.substr(bar + 1), c);
     j["results"][key] = cell_json(c);
   }
-  if (!o.json.empty()) std::ofstream(o.json) << j.dump(2) << "\n";
+  if (!o.json.empty()) write_json_file(o.json, j);
   return 0;
 }
 

@@ -459,12 +459,7 @@ int run_eval_depth(const EvalDepthOptions& o) {
     j["methods"][m]["ms_median"] = median(fg.ms);
     j["methods"][m]["ms_mean"] = mean;
   }
-  if (!o.json.empty()) {
-    std::ofstream out(o.json);
-    if (!out) throw InputError(o.json, "cannot write");
-    out << j.dump(2) << "\n";
-    if (!out) throw InputError(o.json, "write failed");
-  }
+  if (!o.json.empty()) write_json_file(o.json, j);
   return 0;
 }
 

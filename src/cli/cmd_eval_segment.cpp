@@ -259,11 +259,7 @@ int run_eval(const EvalOptions& o) {
         per_frame.empty() ? 0.0 : time_ms[m] / static_cast<double>(per_frame.size());
   }
   j["per_frame"] = per_frame;
-  if (!o.json.empty()) {
-    std::ofstream out(o.json);
-    if (!out) throw InputError(o.json, "cannot write");
-    out << j.dump(2) << "\n";
-  }
+  if (!o.json.empty()) write_json_file(o.json, j);
   return 0;
 }
 

@@ -112,9 +112,7 @@ int run_live(const LiveCliOptions& o) {
     j["with_rgb"] = live_stats.with_rgb;
     j["stalls"] = live_stats.stalls;
     j["reconnects"] = live_stats.reconnects;
-    std::ofstream out(o.stats);
-    if (!out) throw InputError(o.stats, "cannot write the stats file");
-    out << j.dump(2) << "\n";
+    write_json_file(o.stats, j, "the stats file");
   }
   if (!o.trace.empty()) pipeline::write_chrome_trace(o.trace, result);
   if (o.profile) pipeline::write_profile_table(std::cerr, result);

@@ -261,9 +261,7 @@ int run_plan(const PlanCliOptions& o) {
       char name[32];
       std::snprintf(name, sizeof name, "%06zu.plan.json", n);
       const fs::path file = fs::path(o.out) / name;
-      std::ofstream out(file);
-      out << j.dump(2) << "\n";
-      if (!out) throw InputError(file.string(), "cannot write the plan");
+      write_json_file(file.string(), j, "the plan");
     } catch (const plan::PlanError& e) {
       throw InputError(rec->info().location, e.what(), static_cast<std::int64_t>(n));
     }

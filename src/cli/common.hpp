@@ -1,13 +1,15 @@
 // What several subcommands share: opening a source with an optional calibration file, progress
-// on stderr, and stopping cleanly on SIGINT / SIGTERM.
+// on stderr, stopping cleanly on SIGINT / SIGTERM, and writing a JSON result file.
 #pragma once
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "unstack/core/error.hpp"
 #include "unstack/io/source.hpp"
 
 namespace unstack::cli {
@@ -50,5 +52,15 @@ class Progress {
   std::size_t done_ = 0;
   bool finished_ = false;
 };
+
+/// Writes `j` (nlohmann::json or ordered_json) to `path`, indented, with a final newline.
+/// @throws InputError naming the file when it cannot be opened or the write fails (disk full).
+template <class Json>
+void write_json_file(const std::string& path, const Json& j, const std::string& what = "the JSON file") {
+  std::ofstream out(path);
+  if (!out) throw InputError(path, "cannot write " + what);
+  out << j.dump(2) << "\n";
+  if (!out) throw InputError(path, "writing " + what + " failed");
+}
 
 }  // namespace unstack::cli
