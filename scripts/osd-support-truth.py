@@ -21,12 +21,23 @@ HAND_ADD = [
     (26, 3, 2, "side", "2 stands tilted on the table, its back against 3's edge"),
 ]
 HAND_REMOVE = []  # (scene, supporter, supported, why)
-# Scenes whose image was looked at (the others follow the rules above, not yet checked by eye).
-VIEWED = {14, 16, 18, 20, 21, 23, 24, 25, 26, 32, 41}
+# Scenes whose image was looked at: all 45 (11 in the first pass, the other 34 in a second one,
+# which found nothing to correct).
+VIEWED = set(range(45))
 # Scenes whose support is not certain from the image, noted in the file.
 AMBIGUOUS = {
     21: "4 stands behind 3; the geometry (4's visible bottom 8 mm above 3's top) says 4 rests on 3, "
         "the image cannot rule out 4 standing on 2 behind 3",
+}
+
+# What the second look noted, where the image shows something the rules do not say.
+NOTES = {
+    7: "3 stands on the table behind 2; only its top shows above 2",
+    8: "3 stands on the table behind 2; its lower part is hidden by 2",
+    34: "2, a round tin, stands on its rim on the table",
+    37: "2, a round tin, stands on its rim on the table",
+    38: "4, a round tin, stands on its rim on the table",
+    43: "2, a crisps tube, lies on its side on the table",
 }
 
 def order_for(target, rel):
@@ -88,8 +99,8 @@ def main():
                "checked": ("by eye on the RGB image with the labels outlined" if n in VIEWED
                            else "no: derived by the rules only, not yet looked at"),
                "objects": objects, "relations": rel, "targets": targets}
-        if n in AMBIGUOUS:
-            out["note"] = AMBIGUOUS[n]
+        if n in AMBIGUOUS or n in NOTES:
+            out["note"] = AMBIGUOUS.get(n, NOTES.get(n))
         with open(os.path.join(out_dir, c["scene"] + ".json"), "w") as f:
             json.dump(out, f, indent=1)
             f.write("\n")
