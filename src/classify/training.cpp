@@ -83,12 +83,17 @@ LabelledFrame synth_frame(std::uint64_t seed, const Segmenter& segmenter) {
   spec.kind = kind_for_seed(seed);
   spec.frames = 1;
   const synth::SynthRecording rec(spec);
-  const Frame frame = rec.frame(0);
+  return synth_frame(rec.frame(0), rec.sequence().at(0),
+                     "synth:" + std::to_string(seed) + ":" + synth::to_string(spec.kind), segmenter);
+}
+
+LabelledFrame synth_frame(const Frame& frame, const synth::Scene& scene, std::string name,
+                          const Segmenter& segmenter) {
   LabelledFrame lf;
-  lf.name = "synth:" + std::to_string(seed) + ":" + synth::to_string(spec.kind);
+  lf.name = std::move(name);
   if (!frame.labels()) throw InputError(lf.name, "synthetic frame without labels");
   lf.truth = *frame.labels();
-  lf.scene = rec.sequence().at(0);
+  lf.scene = scene;
   lf = finish(std::move(lf), frame, segmenter);
   for (const Region& r : lf.truth_regions) {
     lf.truth_classes.push_back(lf.scene->object(r.id).structure);

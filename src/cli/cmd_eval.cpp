@@ -5,15 +5,21 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <nlohmann/json.hpp>
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
+#include "unstack/classify/structure.hpp"
+#include "unstack/classify/support_classifier.hpp"
+#include "unstack/classify/support_model.hpp"
+#include "unstack/classify/training.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/io/source.hpp"
 #include "unstack/plan/scene_plan.hpp"
@@ -25,6 +31,7 @@
 #include "unstack/support/synth_scene.hpp"
 #include "unstack/synth/ground_truth.hpp"
 #include "unstack/synth/generator.hpp"
+#include "unstack/synth/recording.hpp"
 
 namespace unstack::cli {
 namespace {
@@ -46,7 +53,8 @@ struct EvalCliOptions {
   std::vector<std::string> kinds = {"stack", "side", "contain", "mixed"};
   std::string osd;
   std::string support_truth;
-  std::string classifier = "geometric";
+  std::string classifier = "fused";
+  std::string models;  ///< folder of support.yml and structure.yml; empty = config/models
   double overlap = plan::kDefaultMatchOverlap;
   bool segmented = true;
   bool scaling = false;
@@ -73,6 +81,11 @@ struct Cell {
   std::size_t targets = 0, exact = 0, exact_all_pairs = 0;
   double edit = 0;
   std::size_t calls = 0, calls_all_pairs = 0, plans = 0;
+  /// Per object (Silberman et al.'s protocol): graspable ground-truth objects with a supporter;
+  /// of those, the ones whose most probable supporter is a true one (any type), and of the type.
+  std::size_t support_objects = 0, supporter_right = 0, supporter_type_right = 0;
+  /// Structure classes of this cell's regions (classify::structure_samples).
+  classify::StructureSamples structure;
   void add_pair(SupportType truth, SupportType predicted) {
     ++confusion[static_cast<std::size_t>(truth)][static_cast<std::size_t>(predicted)];
   }
@@ -107,37 +120,107 @@ struct Cell {
 struct Sample {
   support::Scene scene;
   std::vector<int> objects;        ///< ground-truth object per region (0 unmatched)
+  std::set<int> truth_objects;     ///< every ground-truth object of the frame (regions or not)
   plan::TruthFunction truth;       ///< how supporter supports supported (object ids)
   std::vector<std::pair<int, std::vector<int>>> targets;  ///< target object, expected order
 };
 
-std::unique_ptr<support::PairClassifier> make_classifier(const std::string& name,
-                                                          const Sample& s) {
-  if (name == "truth") return std::make_unique<plan::TruthClassifier>(s.objects, s.truth);
-  return std::make_unique<support::GeometricSupportModel>(s.scene);
-}
+/// What the classifiers of a run share: the classifier's name and the learned networks.
+struct EvalModels {
+  std::string name;  ///< geometric, learned, fused or truth
+  std::optional<classify::LearnedSupportModel> support;
+  std::optional<classify::StructureClassifier> structure;
+};
+
+/// One classifier over one sample's scene: the support model of that name (the pipeline's,
+/// classify/support_model.hpp) or the ground truth.
+class SampleClassifier {
+ public:
+  SampleClassifier(const EvalModels& models, const Sample& s) {
+    if (models.name == "truth") {
+      truth_.emplace(s.objects, s.truth);
+    } else {
+      model_.emplace(s.scene, classify::parse_support_model(models.name),
+                     models.support ? &*models.support : nullptr);
+    }
+  }
+  [[nodiscard]] support::PairClassifier& get() {
+    return truth_ ? static_cast<support::PairClassifier&>(*truth_) : model_->classifier();
+  }
+  /// How strongly b is a supporter of a, and as what: the most probable support class (not none)
+  /// and its probability.
+  [[nodiscard]] support::PairResult support_score(RegionId a, RegionId b) {
+    if (truth_) {
+      const support::PairResult r = truth_->classify(a, b);
+      return r.type == SupportType::kNone ? support::PairResult{SupportType::kNone, 0.0} : r;
+    }
+    const support::SupportDistribution p = model_->classifier().distribution(a, b);
+    support::PairResult best{SupportType::kBelow, p[0]};
+    for (const SupportType t : {SupportType::kSide, SupportType::kContain}) {
+      if (p[support::class_index(t)] > best.probability) best = {t, p[support::class_index(t)]};
+    }
+    return best;
+  }
+
+ private:
+  std::optional<plan::TruthClassifier> truth_;
+  std::optional<classify::SceneSupportModel> model_;
+};
 
 /// Scores one sample into `cell`: every ordered pair (a, b) with a taking part and b any other
 /// region matched to a different object; then every target's plan.
-void score(const Sample& s, const std::string& classifier_name, Cell& cell) {
-  auto cls = make_classifier(classifier_name, s);
+void score(const Sample& s, const EvalModels& models, Cell& cell) {
+  SampleClassifier cls(models, s);
   const std::size_t n = s.scene.size();
   for (RegionId a = 0; a < n; ++a) {
     if (!plan::takes_part(s.scene.region(a)) || s.objects[a] == 0) continue;
     for (RegionId b = 0; b < n; ++b) {
       if (a == b || s.objects[b] == 0 || s.objects[a] == s.objects[b]) continue;
-      cell.add_pair(s.truth(s.objects[a], s.objects[b]), cls->classify(a, b).type);
+      cell.add_pair(s.truth(s.objects[a], s.objects[b]), cls.get().classify(a, b).type);
     }
   }
-  for (const auto& [target_object, expected] : s.targets) {
-    // The target region: the largest region of that object.
+  // The largest region of an object that takes part in planning.
+  const auto largest_region = [&](int object) {
     std::optional<RegionId> t;
     for (RegionId i = 0; i < n; ++i) {
-      if (s.objects[i] == target_object && plan::takes_part(s.scene.region(i)) &&
+      if (s.objects[i] == object && plan::takes_part(s.scene.region(i)) &&
           (!t || s.scene.region(i).pixels > s.scene.region(*t).pixels)) {
         t = i;
       }
     }
+    return t;
+  };
+  // Per object: every graspable object (the targets) with a supporter among the scene's objects.
+  // Its largest region's predicted supporter is the other region (not of the same object) with the
+  // most probable support class; right when that region's object is a true supporter, and of the
+  // true type. An object with no region counts as wrong (the segmentation lost it).
+  for (const auto& target : s.targets) {
+    const int x = target.first;
+    const bool supported = std::any_of(s.truth_objects.begin(), s.truth_objects.end(), [&](int y) {
+      return y != x && s.truth(x, y) != SupportType::kNone;
+    });
+    if (!supported) continue;
+    ++cell.support_objects;
+    const auto a = largest_region(x);
+    if (!a) continue;
+    std::optional<RegionId> best;
+    support::PairResult best_score{SupportType::kNone, -1.0};
+    for (RegionId b = 0; b < n; ++b) {
+      if (b == *a || s.objects[b] == x) continue;
+      const support::PairResult r = cls.support_score(*a, b);
+      if (r.probability > best_score.probability) {
+        best = b;
+        best_score = r;
+      }
+    }
+    if (!best || s.objects[*best] == 0) continue;
+    const SupportType truth = s.truth(x, s.objects[*best]);
+    cell.supporter_right += truth != SupportType::kNone;
+    cell.supporter_type_right += truth != SupportType::kNone && truth == best_score.type;
+  }
+  for (const auto& [target_object, expected] : s.targets) {
+    // The target region: the largest region of that object.
+    const std::optional<RegionId> t = largest_region(target_object);
     ++cell.targets;
     if (!t) {
       cell.edit += static_cast<double>(expected.size());
@@ -153,11 +236,11 @@ void score(const Sample& s, const std::string& classifier_name, Cell& cell) {
       return out;
     };
     plan::PlanOptions opt;
-    auto c1 = make_classifier(classifier_name, s);
-    const plan::FramePlan hp = plan::plan_scene(s.scene, s.scene.region(*t).label, *c1, opt);
+    SampleClassifier c1(models, s);
+    const plan::FramePlan hp = plan::plan_scene(s.scene, s.scene.region(*t).label, c1.get(), opt);
     opt.inference = plan::Inference::kAllPairs;
-    auto c2 = make_classifier(classifier_name, s);
-    const plan::FramePlan ap = plan::plan_scene(s.scene, s.scene.region(*t).label, *c2, opt);
+    SampleClassifier c2(models, s);
+    const plan::FramePlan ap = plan::plan_scene(s.scene, s.scene.region(*t).label, c2.get(), opt);
     const std::vector<int> got = to_objects(hp);
     cell.exact += got == expected;
     cell.exact_all_pairs += to_objects(ap) == expected;
@@ -182,21 +265,47 @@ std::vector<std::uint64_t> split_seeds(const std::string& split, std::size_t cou
   return seeds;
 }
 
-void print_cell(const std::string& dataset, const std::string& regions, const Cell& c) {
-  std::printf("%-12s %-13s %7zu %8.1f %9.1f %8zu %8.1f %8.1f %8.2f %8.1f %9.1f\n",
-              dataset.c_str(), regions.c_str(), c.pairs(), 100 * c.accuracy(),
-              100 * c.balanced(), c.targets,
-              c.targets ? 100.0 * static_cast<double>(c.exact) / static_cast<double>(c.targets) : 0,
-              c.targets ? 100.0 * static_cast<double>(c.exact_all_pairs) /
-                              static_cast<double>(c.targets)
-                        : 0,
+double share(std::size_t part, std::size_t whole) {
+  return whole ? static_cast<double>(part) / static_cast<double>(whole) : 0.0;
+}
+
+/// Structure-class accuracy of a cell's regions under `classifier`; NaN when it has none.
+double structure_accuracy(const Cell& c, const EvalModels& models) {
+  if (!models.structure || c.structure.size() == 0) return std::nan("");
+  return classify::evaluate(*models.structure, c.structure).accuracy();
+}
+
+void print_cell(const std::string& dataset, const std::string& regions, const Cell& c,
+                const EvalModels& models) {
+  std::printf("%-12s %-13s %7.1f %7zu %7.1f %7.1f %7zu %8.1f %9.1f %8zu %8.1f %8.1f %8.2f %8.1f "
+              "%9.1f\n",
+              dataset.c_str(), regions.c_str(), 100 * structure_accuracy(c, models),
+              c.support_objects, 100 * share(c.supporter_right, c.support_objects),
+              100 * share(c.supporter_type_right, c.support_objects), c.pairs(),
+              100 * c.accuracy(), 100 * c.balanced(), c.targets, 100 * share(c.exact, c.targets),
+              100 * share(c.exact_all_pairs, c.targets),
               c.targets ? c.edit / static_cast<double>(c.targets) : 0,
               c.plans ? static_cast<double>(c.calls) / static_cast<double>(c.plans) : 0,
               c.plans ? static_cast<double>(c.calls_all_pairs) / static_cast<double>(c.plans) : 0);
 }
 
-nlohmann::ordered_json cell_json(const Cell& c) {
+nlohmann::ordered_json cell_json(const Cell& c, const EvalModels* models = nullptr) {
   nlohmann::ordered_json j;
+  if (models != nullptr && models->structure && c.structure.size() > 0) {
+    const classify::ConfusionMatrix m = classify::evaluate(*models->structure, c.structure);
+    j["structure_regions"] = m.total();
+    j["structure_accuracy"] = m.accuracy();
+    std::vector<std::vector<std::size_t>> rows;
+    for (std::size_t t = 0; t < m.names().size(); ++t) {
+      rows.emplace_back();
+      for (std::size_t q = 0; q < m.names().size(); ++q) rows.back().push_back(m.count(t, q));
+    }
+    j["structure_classes"] = m.names();
+    j["structure_confusion_truth_by_predicted"] = rows;
+  }
+  j["support_objects"] = c.support_objects;
+  j["supporter_accuracy"] = share(c.supporter_right, c.support_objects);
+  j["supporter_type_accuracy"] = share(c.supporter_type_right, c.support_objects);
   j["pairs"] = c.pairs();
   j["support_accuracy"] = c.accuracy();
   j["support_balanced_accuracy"] = c.balanced();
@@ -211,53 +320,7 @@ nlohmann::ordered_json cell_json(const Cell& c) {
   return j;
 }
 
-/// Several scenes side by side on one wide table: scene k shifted by k * spacing along G's x,
-/// labels k * 100 + label, no image contact across scenes.
-support::Scene compose(const std::vector<const support::Scene*>& parts, double spacing) {
-  support::Scene out = *parts.front();
-  out.regions.clear();
-  std::size_t n = 0;
-  for (const auto* p : parts) n += p->size();
-  out.contact.assign(n * n, 0);
-  out.depth_gap_sum.assign(n * n, 0);
-  out.depth_gap_abs_sum.assign(n * n, 0);
-  out.depth_gap_count.assign(n * n, 0);
-  std::size_t base = 0;
-  for (std::size_t k = 0; k < parts.size(); ++k) {
-    const support::Scene& s = *parts[k];
-    const Eigen::Vector3d d(static_cast<double>(k) * spacing, 0, 0);
-    for (support::SceneRegion r : s.regions) {
-      r.label = static_cast<std::uint16_t>(k * 100 + r.label);
-      r.centroid += d;
-      r.box_min += d;
-      r.box_max += d;
-      for (auto& p : r.points) p += d.cast<float>();
-      for (auto* poly : {&r.footprint, &r.top_footprint, &r.base, &r.support_polygon}) {
-        for (auto& v : *poly) v += d.head<2>();
-      }
-      for (std::size_t a = 0; a < support::kDopAxes; ++a) {
-        const float off = static_cast<float>(support::dop_axes()[a].dot(d));
-        r.dop_min[a] += off;
-        r.dop_max[a] += off;
-      }
-      r.boundary.clear();
-      out.regions.push_back(std::move(r));
-    }
-    const std::size_t m = s.size();
-    for (std::size_t a = 0; a < m; ++a) {
-      for (std::size_t b = 0; b < m; ++b) {
-        out.contact[(base + a) * n + base + b] = s.contact[a * m + b];
-        out.depth_gap_sum[(base + a) * n + base + b] = s.depth_gap_sum[a * m + b];
-        out.depth_gap_abs_sum[(base + a) * n + base + b] = s.depth_gap_abs_sum[a * m + b];
-        out.depth_gap_count[(base + a) * n + base + b] = s.depth_gap_count[a * m + b];
-      }
-    }
-    base += m;
-  }
-  return out;
-}
-
-int run_scaling(const EvalCliOptions& o) {
+int run_scaling(const EvalCliOptions& o, const EvalModels& models) {
   // Ground-truth regions of synthetic test scenes, composed until a scene holds N graspable objects.
   std::vector<support::SynthSupportSample> pool;
   const std::vector<std::uint64_t> seeds = split_seeds("test", 12);
@@ -282,7 +345,7 @@ int run_scaling(const EvalCliOptions& o) {
       samples.push_back(&s);
       for (const auto& r : s.regions.regions) have += plan::takes_part(r);
     }
-    support::Scene scene = compose(parts, 3.0);
+    support::Scene scene = support::compose_side_by_side(parts, 3.0);
     // Truth over composed labels.
     std::vector<std::vector<synth::SupportLink>> links;
     for (const auto* s : samples) links.push_back(s->scene.active_links());
@@ -296,31 +359,13 @@ int run_scaling(const EvalCliOptions& o) {
       graspable += g;
     }
     // Drop the surplus graspables of the last scene (from the end).
-    {
-      support::Scene trimmed = sample.scene;
-      trimmed.regions.clear();
-      std::vector<std::size_t> idx;
-      for (std::size_t i = 0; i < keep.size(); ++i) {
-        if (keep[i]) idx.push_back(i);
-      }
-      const std::size_t n0 = sample.scene.size(), n1 = idx.size();
-      trimmed.contact.assign(n1 * n1, 0);
-      trimmed.depth_gap_sum.assign(n1 * n1, 0);
-      trimmed.depth_gap_abs_sum.assign(n1 * n1, 0);
-      trimmed.depth_gap_count.assign(n1 * n1, 0);
-      for (std::size_t a = 0; a < n1; ++a) {
-        trimmed.regions.push_back(sample.scene.regions[idx[a]]);
-        for (std::size_t b = 0; b < n1; ++b) {
-          trimmed.contact[a * n1 + b] = sample.scene.contact[idx[a] * n0 + idx[b]];
-          trimmed.depth_gap_sum[a * n1 + b] = sample.scene.depth_gap_sum[idx[a] * n0 + idx[b]];
-          trimmed.depth_gap_abs_sum[a * n1 + b] =
-              sample.scene.depth_gap_abs_sum[idx[a] * n0 + idx[b]];
-          trimmed.depth_gap_count[a * n1 + b] = sample.scene.depth_gap_count[idx[a] * n0 + idx[b]];
-        }
-      }
-      sample.scene = std::move(trimmed);
+    std::vector<RegionId> kept;
+    for (RegionId i = 0; i < keep.size(); ++i) {
+      if (keep[i]) kept.push_back(i);
     }
+    sample.scene = support::subset(sample.scene, kept);
     for (const auto& r : sample.scene.regions) sample.objects.push_back(r.label);
+    sample.truth_objects.insert(sample.objects.begin(), sample.objects.end());
     sample.truth = [links](int a, int b) {
       if (a / 100 != b / 100) return SupportType::kNone;
       return synth::support_class(links.at(static_cast<std::size_t>(a / 100)), a % 100, b % 100);
@@ -343,7 +388,7 @@ int run_scaling(const EvalCliOptions& o) {
       }
     }
     Cell cell;
-    score(sample, o.classifier, cell);
+    score(sample, models, cell);
     const double h = static_cast<double>(cell.calls) / static_cast<double>(std::max<std::size_t>(1, cell.plans));
     const double a = static_cast<double>(cell.calls_all_pairs) /
                      static_cast<double>(std::max<std::size_t>(1, cell.plans));
@@ -367,13 +412,55 @@ int run_scaling(const EvalCliOptions& o) {
   return 0;
 }
 
+/// Applies the structure classifier's predictions to a segmented scene's regions, as the
+/// pipeline's structure stage does (a region it does not classify keeps kUnknown).
+void classify_structure(const EvalModels& models, const classify::LabelledFrame& lf,
+                        support::Scene& scene) {
+  if (!models.structure) return;
+  const RgbImage rgb = lf.rgb.empty() ? RgbImage::filled(lf.depth.depth.width(),
+                                                         lf.depth.depth.height(), {128, 128, 128})
+                                      : lf.rgb;
+  for (const auto& p : models.structure->predict(lf.segmentation, lf.depth, rgb)) {
+    if (const auto i = scene.index_of_label(p.id)) {
+      scene.regions[*i].structure = classify::to_support(p.cls);
+    }
+  }
+}
+
+/// The segmented half of a labelled frame: the segmenter's regions with the structure classes
+/// the classifier gives them, matched to the ground-truth objects.
+Sample segmented_sample(const classify::LabelledFrame& lf, const Sample& gt, const EvalModels& models,
+                        double overlap) {
+  Sample sg;
+  sg.scene = support::build_scene(lf.segmentation, lf.depth);
+  classify_structure(models, lf, sg.scene);
+  sg.objects = objects_of(sg.scene, plan::match_regions(lf.truth, lf.segmentation.labels, overlap));
+  sg.truth = gt.truth;
+  sg.truth_objects = gt.truth_objects;
+  sg.targets = gt.targets;
+  return sg;
+}
+
 int run_eval(const EvalCliOptions& o) {
-  if (o.classifier != "geometric" && o.classifier != "truth") {
+  if (o.classifier != "geometric" && o.classifier != "learned" && o.classifier != "fused" &&
+      o.classifier != "truth") {
     throw UsageError(std::string("--classifier") + ": " + "'" + o.classifier +
-                                                   "' is not available: geometric or truth");
+                     "' is not available: geometric, learned, fused or truth");
   }
   install_interrupt_handlers();
-  if (o.scaling) return run_scaling(o);
+  EvalModels models;
+  models.name = o.classifier;
+  const auto model_path = [&](const fs::path& fallback) {
+    return o.models.empty() ? fallback : fs::path(o.models) / fallback.filename();
+  };
+  if (o.classifier == "learned" || o.classifier == "fused") {
+    models.support = classify::LearnedSupportModel::load(model_path(classify::default_support_model()));
+  }
+  if (o.classifier != "truth" && !o.scaling) {
+    models.structure =
+        classify::StructureClassifier::load(model_path(classify::default_structure_model()));
+  }
+  if (o.scaling) return run_scaling(o, models);
   std::map<std::string, Cell> cells;  // "dataset|regions"
   const Calibration calib = Calibration::nyu_default();
   const Segmenter segmenter(calib);
@@ -387,31 +474,30 @@ int run_eval(const EvalCliOptions& o) {
     for (const std::uint64_t seed : seeds) {
       if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
       progress.update(done++);
-      support::SynthSupportSample ss = support::synth_support_sample(seed, *kind, calib);
-      const auto links = ss.scene.active_links();
+      const synth::SynthRecording rec(synth::SynthSpec{seed, *kind, 1}, calib);
+      const synth::Scene& scene = rec.sequence().at(0);
+      const classify::LabelledFrame lf = classify::synth_frame(
+          rec.frame(0), scene, "synth:" + std::to_string(seed) + ":" + kind_name, segmenter);
+      const auto links = scene.active_links();
       Sample gt;
-      gt.scene = ss.regions;
+      gt.scene = support::build_ground_truth_scene(scene, lf.truth, lf.depth);
       for (const auto& r : gt.scene.regions) gt.objects.push_back(r.label);
+      gt.truth_objects.insert(gt.objects.begin(), gt.objects.end());
       gt.truth = [links](int a, int b) { return synth::support_class(links, a, b); };
-      for (const auto& obj : ss.scene.objects) {
+      for (const auto& obj : scene.objects) {
         if (obj.structure != synth::StructureClass::kGraspable || !obj.present) continue;
         if (!gt.scene.index_of_label(static_cast<std::uint16_t>(obj.id))) continue;
         gt.targets.emplace_back(obj.id, synth::support_plan(links, obj.id).removal_order);
       }
-      score(gt, o.classifier, cells["synth-" + o.split + "|ground-truth"]);
-      if (o.segmented) {
-        const Segmentation seg =
-            segmenter.segment(ss.depth, ss.frame.rgb() ? *ss.frame.rgb() : RgbImage{});
-        Sample sg;
-        sg.scene = support::build_scene(seg, ss.depth);
-        sg.objects = objects_of(sg.scene, plan::match_regions(*ss.frame.labels(), seg.labels, o.overlap));
-        sg.truth = gt.truth;
-        sg.targets = gt.targets;
-        score(sg, o.classifier, cells["synth-" + o.split + "|segmented"]);
-      }
+      Cell& gt_cell = cells["synth-" + o.split + "|ground-truth"];
+      Cell& seg_cell = cells["synth-" + o.split + "|segmented"];
+      classify::structure_samples(lf, &gt_cell.structure, o.segmented ? &seg_cell.structure : nullptr);
+      score(gt, models, gt_cell);
+      if (o.segmented) score(segmented_sample(lf, gt, models, o.overlap), models, seg_cell);
     }
   }
   progress.finish();
+  if (!o.segmented) cells.erase("synth-" + o.split + "|segmented");
   // OSD learn scenes.
   if (!o.osd.empty()) {
     if (o.support_truth.empty()) {
@@ -419,7 +505,6 @@ int run_eval(const EvalCliOptions& o) {
     }
     const auto truths = plan::load_osd_support_dir(o.support_truth);
     auto rec = open_recording(o.osd);
-    const DepthStage raw(rec->info().calibration);
     const Segmenter osd_segmenter(rec->info().calibration);
     Progress p2("eval osd", rec->size());
     for (std::size_t i = 0; i < rec->size(); ++i) {
@@ -433,8 +518,7 @@ int run_eval(const EvalCliOptions& o) {
                                    [&](const plan::OsdSupportTruth& t) { return t.scene == stem; });
       if (it == truths.end()) continue;
       const plan::OsdSupportTruth truth = *it;
-      const DepthStageResult depth = osd_segmenter.depth_stage().process(*f);
-      const LabelImage objects = plan::osd_object_labels(*f->labels());
+      const classify::LabelledFrame lf = classify::osd_frame(*f, osd_segmenter);
       std::vector<support::RegionSpec> specs;
       for (const auto& ob : truth.objects) {
         const bool table = ob.structure == "furniture";
@@ -444,35 +528,33 @@ int run_eval(const EvalCliOptions& o) {
                                : support::StructureClass::kGraspable});
       }
       Sample gt;
-      gt.scene = support::build_scene_from_labels(objects, depth, specs);
+      gt.scene = support::build_scene_from_labels(lf.truth, lf.depth, specs);
       for (const auto& r : gt.scene.regions) gt.objects.push_back(r.label);
+      gt.truth_objects.insert(gt.objects.begin(), gt.objects.end());
       gt.truth = [truth](int a, int b) { return truth.support(a, b); };
       for (const auto& t : truth.targets) gt.targets.emplace_back(t.target, t.order);
-      score(gt, o.classifier, cells["osd-learn|ground-truth"]);
-      if (o.segmented) {
-        const Segmentation seg = osd_segmenter.segment(depth, f->rgb() ? *f->rgb() : RgbImage{});
-        Sample sg;
-        sg.scene = support::build_scene(seg, depth);
-        sg.objects = objects_of(sg.scene, plan::match_regions(objects, seg.labels, o.overlap));
-        sg.truth = gt.truth;
-        sg.targets = gt.targets;
-        score(sg, o.classifier, cells["osd-learn|segmented"]);
-      }
+      Cell& gt_cell = cells["osd-learn|ground-truth"];
+      Cell& seg_cell = cells["osd-learn|segmented"];
+      classify::structure_samples(lf, &gt_cell.structure, o.segmented ? &seg_cell.structure : nullptr);
+      score(gt, models, gt_cell);
+      if (o.segmented) score(segmented_sample(lf, gt, models, o.overlap), models, seg_cell);
     }
     p2.finish();
+    if (!o.segmented) cells.erase("osd-learn|segmented");
   }
   std::printf("classifier: %s; segmented regions take the ground-truth object holding >= %.0f %% "
-              "of their pixels\n",
+              "of their pixels (structure classes: >= 50 %%)\n",
               o.classifier.c_str(), 100 * o.overlap);
-  std::printf("%-12s %-13s %7s %8s %9s %8s %8s %8s %8s %8s %9s\n", "dataset", "regions", "pairs",
-              "acc%", "bal.acc%", "targets", "exactH%", "exactA%", "edit", "callsH", "callsA");
+  std::printf("%-12s %-13s %7s %7s %7s %7s %7s %8s %9s %8s %8s %8s %8s %8s %9s\n", "dataset",
+              "regions", "struct%", "objects", "supp%", "type%", "pairs", "acc%", "bal.acc%",
+              "targets", "exactH%", "exactA%", "edit", "callsH", "callsA");
   nlohmann::ordered_json j;
   j["classifier"] = o.classifier;
   j["overlap"] = o.overlap;
   for (const auto& [key, c] : cells) {
     const auto bar = key.find('|');
-    print_cell(key.substr(0, bar), key.substr(bar + 1), c);
-    j["results"][key] = cell_json(c);
+    print_cell(key.substr(0, bar), key.substr(bar + 1), c, models);
+    j["results"][key] = cell_json(c, &models);
   }
   if (!o.json.empty()) write_json_file(o.json, j);
   return 0;
@@ -490,7 +572,10 @@ UNSTACK_COMMAND(eval, "Evaluate support inference and support orders (Table 1 pr
                   app.add_option("--support-truth", o->support_truth,
                                  "OSD support ground truth folder (tests/data/osd-support)");
                   app.add_option("--classifier", o->classifier,
-                                 "geometric (default) or truth (checks the harness only)");
+                                 "Support model: fused (default, the pipeline's), learned, "
+                                 "geometric, or truth (checks the harness only)");
+                  app.add_option("--models", o->models,
+                                 "Folder of support.yml and structure.yml (default config/models)");
                   app.add_option("--overlap", o->overlap,
                                  "Share of a segmented region's pixels on one object to take its "
                                  "label");

@@ -11,10 +11,6 @@
 #include "unstack/classify/support_classifier.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/pipeline/perception_stages.hpp"
-#include "unstack/support/fusion.hpp"
-#include "unstack/support/features.hpp"
-#include "unstack/support/geometric.hpp"
-#include "unstack/support/pair_probabilities.hpp"
 #include "unstack/support/scene.hpp"
 #include "unstack/plan/scene_plan.hpp"
 
@@ -79,26 +75,6 @@ Segmentation merge_regions(const Segmentation& seg, const std::vector<std::uint1
 }
 
 }  // namespace
-
-std::string_view to_string(SupportModelKind kind) noexcept {
-  switch (kind) {
-    case SupportModelKind::kGeometric:
-      return "geometric";
-    case SupportModelKind::kLearned:
-      return "learned";
-    case SupportModelKind::kFused:
-      return "fused";
-  }
-  return "fused";
-}
-
-SupportModelKind parse_support_model(std::string_view text) {
-  if (text == "geometric") return SupportModelKind::kGeometric;
-  if (text == "learned") return SupportModelKind::kLearned;
-  if (text == "fused") return SupportModelKind::kFused;
-  throw std::invalid_argument("support model must be geometric, learned or fused, not '" +
-                              std::string(text) + "'");
-}
 
 struct PlanStage::State {
   // (supported id, version, supporter id, version) -> answer, across frames
@@ -193,23 +169,8 @@ void PlanStage::process(FrameContext& ctx) {
     }
     versions.push_back(v);
   }
-  support::GeometricSupportModel geometric(scene);
-  std::unique_ptr<support::FunctionPairClassifier> learned;
-  std::unique_ptr<support::FusedSupportClassifier> fused;
-  support::PairClassifier* base = &geometric;
-  if (config_.model != SupportModelKind::kGeometric) {
-    // The network's outputs as class probabilities, so they can be fused (support/fusion.hpp).
-    learned = std::make_unique<support::FunctionPairClassifier>(
-        [this, &scene](support::RegionId a, support::RegionId b) {
-          return support::normalised(learned_->outputs(support::pair_features(scene, a, b)));
-        });
-    base = learned.get();
-    if (config_.model == SupportModelKind::kFused) {
-      fused = std::make_unique<support::FusedSupportClassifier>(*learned, geometric);
-      base = fused.get();
-    }
-  }
-  CachedClassifier cached(*base, labels, versions, st.pairs, st.cache);
+  classify::SceneSupportModel model(scene, config_.model, learned_.get());
+  CachedClassifier cached(model.classifier(), labels, versions, st.pairs, st.cache);
   std::shared_ptr<const plan::FramePlan> plan;
   try {
     plan = std::make_shared<const plan::FramePlan>(

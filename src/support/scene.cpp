@@ -528,4 +528,71 @@ Scene build_scene_from_labels(const LabelImage& labels, const DepthStageResult& 
                      config);
 }
 
+Scene compose_side_by_side(std::span<const Scene* const> parts, double spacing) {
+  if (parts.empty()) return {};
+  Scene out = *parts.front();
+  out.regions.clear();
+  std::size_t n = 0;
+  for (const auto* p : parts) n += p->size();
+  out.contact.assign(n * n, 0);
+  out.depth_gap_sum.assign(n * n, 0);
+  out.depth_gap_abs_sum.assign(n * n, 0);
+  out.depth_gap_count.assign(n * n, 0);
+  std::size_t base = 0;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const Scene& s = *parts[k];
+    const Eigen::Vector3d d(static_cast<double>(k) * spacing, 0, 0);
+    for (SceneRegion r : s.regions) {
+      r.label = static_cast<std::uint16_t>(k * 100 + r.label);
+      r.centroid += d;
+      r.box_min += d;
+      r.box_max += d;
+      for (auto& p : r.points) p += d.cast<float>();
+      for (auto* poly : {&r.footprint, &r.top_footprint, &r.base, &r.support_polygon}) {
+        for (auto& v : *poly) v += d.head<2>();
+      }
+      for (std::size_t a = 0; a < kDopAxes; ++a) {
+        const float off = static_cast<float>(dop_axes()[a].dot(d));
+        r.dop_min[a] += off;
+        r.dop_max[a] += off;
+      }
+      r.boundary.clear();
+      out.regions.push_back(std::move(r));
+    }
+    const std::size_t m = s.size();
+    for (std::size_t a = 0; a < m; ++a) {
+      for (std::size_t b = 0; b < m; ++b) {
+        out.contact[(base + a) * n + base + b] = s.contact[a * m + b];
+        out.depth_gap_sum[(base + a) * n + base + b] = s.depth_gap_sum[a * m + b];
+        out.depth_gap_abs_sum[(base + a) * n + base + b] = s.depth_gap_abs_sum[a * m + b];
+        out.depth_gap_count[(base + a) * n + base + b] = s.depth_gap_count[a * m + b];
+      }
+    }
+    base += m;
+  }
+  return out;
+}
+
+
+Scene subset(const Scene& scene, std::span<const RegionId> keep) {
+  Scene out = scene;
+  out.regions.clear();
+  const std::size_t n0 = scene.size(), n1 = keep.size();
+  out.contact.assign(n1 * n1, 0);
+  out.depth_gap_sum.assign(n1 * n1, 0);
+  out.depth_gap_abs_sum.assign(n1 * n1, 0);
+  out.depth_gap_count.assign(n1 * n1, 0);
+  for (std::size_t a = 0; a < n1; ++a) {
+    out.regions.push_back(scene.regions.at(keep[a]));
+    for (std::size_t b = 0; b < n1; ++b) {
+      const std::size_t from = keep[a] * n0 + keep[b], to = a * n1 + b;
+      out.contact[to] = scene.contact[from];
+      out.depth_gap_sum[to] = scene.depth_gap_sum[from];
+      out.depth_gap_abs_sum[to] = scene.depth_gap_abs_sum[from];
+      out.depth_gap_count[to] = scene.depth_gap_count[from];
+    }
+  }
+  return out;
+}
+
 }  // namespace unstack::support

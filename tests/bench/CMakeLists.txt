@@ -35,5 +35,5 @@ if(TARGET unstack_depth AND TARGET unstack_synth)  # issue 4: the colorization r
   unstack_add_benchmark(bench_depth_reference SOURCES bench_depth_reference.cpp LIBS unstack_depth unstack_synth)
 endif()
 if(TARGET unstack_plan)  # H4
-  unstack_add_benchmark(bench_plan SOURCES bench_plan.cpp LIBS unstack_plan unstack_support_synth)
+  unstack_add_benchmark(bench_plan SOURCES bench_plan.cpp LIBS unstack_plan unstack_support_synth unstack_classify)
 endif()

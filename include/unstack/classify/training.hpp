@@ -54,6 +54,10 @@ struct LabelledFrame {
 /// Frame 0 of synth:SEED:kind_for_seed(SEED), depth stage and segmentation with `segmenter`
 /// (which must use the synthetic calibration, Calibration::nyu_default()).
 [[nodiscard]] LabelledFrame synth_frame(std::uint64_t seed, const Segmenter& segmenter);
+/// The same for any rendered synthetic frame with labels and its scene model (InputError naming
+/// `name` when the frame has no labels).
+[[nodiscard]] LabelledFrame synth_frame(const Frame& frame, const synth::Scene& scene,
+                                        std::string name, const Segmenter& segmenter);
 
 /// A labelled real frame in the OSD convention (evaluation.hpp): table -> furniture, objects ->
 /// graspable. Throws InputError when the frame has no labels.

@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "unstack/classify/support_model.hpp"
 #include "unstack/pipeline/stage.hpp"
 #include "unstack/pipeline/structure_stage.hpp"
 #include "unstack/plan/frame_plan.hpp"
@@ -31,15 +32,10 @@ struct Scene;
 
 namespace unstack::pipeline {
 
-/// Which pair classifier the plan stage uses.
-enum class SupportModelKind : std::uint8_t {
-  kGeometric,  ///< contact + gravity + stability, no training
-  kLearned,    ///< the paper's network (config/models/support.yml)
-  kFused,      ///< both (the default)
-};
-[[nodiscard]] std::string_view to_string(SupportModelKind kind) noexcept;
-/// "geometric", "learned", "fused"; throws std::invalid_argument otherwise.
-[[nodiscard]] SupportModelKind parse_support_model(std::string_view text);
+/// Which pair classifier the plan stage uses (classify/support_model.hpp).
+using classify::SupportModelKind;
+using classify::parse_support_model;
+using classify::to_string;
 
 struct PlanStageConfig {
   SupportModelKind model = SupportModelKind::kFused;

@@ -201,6 +201,15 @@ struct Scene {
                                             std::span<const RegionSpec> specs = {},
                                             const SceneConfig& config = {});
 
+/// Several scenes side by side, as one (for scaling studies and benchmarks): scene k shifted by
+/// k * spacing along G's x (regions, points, polygons, DOP extents), labels k * 100 + label, the
+/// pair tables block-diagonal (no image contact across scenes). The first scene's frame, ground and
+/// size are kept; region boundaries are dropped. Scenes of at most 100 labels each.
+[[nodiscard]] Scene compose_side_by_side(std::span<const Scene* const> parts, double spacing);
+
+/// The regions `keep` (indices, increasing) of `scene` with their pair tables.
+[[nodiscard]] Scene subset(const Scene& scene, std::span<const RegionId> keep);
+
 /// Convex-polygon helpers in G's horizontal plane, used by the scene builder and the features.
 namespace poly {
 /// Convex hull (Andrew's monotone chain), counter-clockwise; collinear points dropped.

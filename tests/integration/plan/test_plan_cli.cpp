@@ -106,6 +106,35 @@ TEST(EvalCli, HarnessIsExactWithTheGroundTruthClassifier) {
   EXPECT_DOUBLE_EQ(c["support_accuracy"].get<double>(), 1.0);
   EXPECT_EQ(c["order_exact"], c["targets"]);
   EXPECT_LT(c["calls_per_plan"].get<double>(), c["calls_per_plan_all_pairs"].get<double>());
+  // Per object (Silberman's protocol): every supported object's supporter found, of its type.
+  EXPECT_GT(c["support_objects"].get<int>(), 2);
+  EXPECT_DOUBLE_EQ(c["supporter_accuracy"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(c["supporter_type_accuracy"].get<double>(), 1.0);
+}
+
+// The product's model (fused) on both region kinds, with structure classes from the committed
+// structure model: both cells, structure and support figures in range; a model that is not one
+// is a usage error; a missing models folder is a config error naming the file.
+TEST(EvalCli, FusedModelReportsStructureAndSupportOnBothRegionKinds) {
+  TempDir out;
+  const auto r = run_unstack("eval --split test --seeds 1 --kinds stack --json " +
+                             (out / "e.json").string(), 300);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = read_json(out / "e.json");
+  EXPECT_EQ(j["classifier"], "fused");
+  for (const char* cell : {"synth-test|ground-truth", "synth-test|segmented"}) {
+    const auto& c = j["results"][cell];
+    ASSERT_TRUE(c.contains("structure_accuracy")) << cell;
+    EXPECT_GE(c["structure_accuracy"].get<double>(), 0.9) << cell;
+    EXPECT_GT(c["support_objects"].get<int>(), 0) << cell;
+    EXPECT_LE(c["supporter_type_accuracy"].get<double>(), c["supporter_accuracy"].get<double>());
+  }
+  EXPECT_GE(j["results"]["synth-test|ground-truth"]["supporter_type_accuracy"].get<double>(), 0.5);
+  const auto bad = run_unstack("eval --classifier svm --seeds 1", 60);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  const auto missing = run_unstack("eval --seeds 1 --models " + (out / "nowhere").string(), 60);
+  EXPECT_EQ(missing.exit_code, 4) << missing.output;
+  EXPECT_NE(missing.output.find("support.yml"), std::string::npos) << missing.output;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "test_frames.hpp"
 #include "test_support.hpp"
 #include "unstack/classify/support_classifier.hpp"
+#include "unstack/classify/support_model.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/support/inference.hpp"
 
@@ -114,6 +115,39 @@ TEST(LearnedSupportModel, MissingAndCorruptModelFilesAreConfigErrors) {
 TEST(LearnedSupportModel, CommittedModelLoads) {
   const LearnedSupportModel m = LearnedSupportModel::load(default_support_model());
   EXPECT_FALSE(m.empty());
+}
+
+// The support model by kind, over one scene: the geometric model needs no network; learned and
+// fused do; the learned model answers with the network's normalised outputs and the fusion with
+// something in between, as distributions.
+TEST(SceneSupportModel, BuildsEachKindOverAScene) {
+  EXPECT_EQ(parse_support_model("learned"), SupportModelKind::kLearned);
+  EXPECT_EQ(to_string(parse_support_model("fused")), "fused");
+  EXPECT_EQ(to_string(SupportModelKind::kGeometric), "geometric");
+  EXPECT_THROW((void)parse_support_model("svm"), std::invalid_argument);
+  const LabelledFrame& f = frames(synth::Split::kTest).front();
+  const support::Scene scene = truth_scene(f);
+  ASSERT_GE(scene.size(), 3U);
+  EXPECT_THROW(SceneSupportModel(scene, SupportModelKind::kFused, nullptr), std::invalid_argument);
+  const LearnedSupportModel net = LearnedSupportModel::load(default_support_model());
+  SceneSupportModel geometric(scene, SupportModelKind::kGeometric, nullptr);
+  SceneSupportModel learned(scene, SupportModelKind::kLearned, &net);
+  SceneSupportModel fused(scene, SupportModelKind::kFused, &net);
+  EXPECT_EQ(fused.kind(), SupportModelKind::kFused);
+  std::size_t learned_differs = 0;
+  for (support::RegionId a = 0; a < scene.size(); ++a) {
+    for (support::RegionId b = 0; b < scene.size(); ++b) {
+      if (a == b) continue;
+      const auto pl = learned.classifier().distribution(a, b);
+      const auto expected = support::normalised(net.outputs(support::pair_features(scene, a, b)));
+      for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(pl[k], expected[k], 1e-12);
+      const auto pg = geometric.classifier().distribution(a, b);
+      const auto pf = fused.classifier().distribution(a, b);
+      EXPECT_NEAR(pf[0] + pf[1] + pf[2] + pf[3], 1.0, 1e-9);
+      learned_differs += std::abs(pl[3] - pg[3]) > 1e-6;
+    }
+  }
+  EXPECT_GT(learned_differs, 0U);
 }
 
 }  // namespace

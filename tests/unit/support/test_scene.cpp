@@ -130,6 +130,46 @@ TEST(SupportScene, BoundaryAndContactCounts) {
   EXPECT_EQ(t.contact_count(0, 1), 0U);
 }
 
+// Two scenes side by side: labels 100 k + label, everything of scene k shifted by k * spacing,
+// pair tables block-diagonal; a subset keeps its regions' pair entries.
+TEST(SupportScene, ComposeSideBySideAndSubset) {
+  const int W = 8, H = 6;
+  std::vector<std::uint16_t> lab(W * H, 0);
+  std::vector<Point3f> pts(W * H);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      lab[static_cast<std::size_t>(y * W + x)] = y <= 1 ? 2 : (y >= 3 ? 3 : 0);
+      pts[static_cast<std::size_t>(y * W + x)] =
+          Point3f{0.01F * static_cast<float>(x), 0.01F * static_cast<float>(y), 1.0F};
+    }
+  }
+  const std::vector<RegionSpec> specs{{2, RegionKind::kObject, StructureClass::kUnknown},
+                                      {3, RegionKind::kObject, StructureClass::kUnknown}};
+  const Scene s = build_scene(LabelImage(W, H, lab), Cloud(W, H, pts), NormalImage{},
+                              Eigen::Vector3d(0, 1, 0), "test", specs);
+  ASSERT_GT(s.contact_count(0, 1), 0U);
+  const std::vector<const Scene*> parts{&s, &s};
+  const Scene c = compose_side_by_side(parts, 3.0);
+  ASSERT_EQ(c.size(), 4U);
+  EXPECT_EQ(c.labels(), (std::vector<std::uint16_t>{2, 3, 102, 103}));
+  EXPECT_NEAR(c.region(2).centroid.x() - s.region(0).centroid.x(), 3.0, 1e-9);
+  EXPECT_NEAR(c.region(2).box_min.x() - s.region(0).box_min.x(), 3.0, 1e-9);
+  EXPECT_NEAR(c.region(3).points.front().x() - s.region(1).points.front().x(), 3.0, 1e-5);
+  EXPECT_EQ(c.contact_count(0, 1), s.contact_count(0, 1));
+  EXPECT_EQ(c.contact_count(2, 3), s.contact_count(0, 1));
+  EXPECT_EQ(c.contact_count(0, 3), 0U);  // no contact across scenes
+  EXPECT_EQ(c.contact_count(3, 0), 0U);
+  const std::vector<RegionId> keep{1, 2};
+  const Scene t = subset(c, keep);
+  EXPECT_EQ(t.labels(), (std::vector<std::uint16_t>{3, 102}));
+  EXPECT_EQ(t.contact_count(0, 1), 0U);
+  const std::vector<RegionId> same{2, 3};
+  const Scene u = subset(c, same);
+  EXPECT_EQ(u.contact_count(0, 1), s.contact_count(0, 1));
+  EXPECT_EQ(u.depth_gap_count[1], s.depth_gap_count[1]);
+  EXPECT_EQ(compose_side_by_side({}, 3.0).size(), 0U);
+}
+
 TEST(SupportScene, RejectsMismatchedImagesAndRepeatedLabels) {
   const LabelImage labels = LabelImage::filled(4, 4, 1);
   const Cloud cloud = Cloud::filled(4, 3, Point3f{0, 0, 1});
