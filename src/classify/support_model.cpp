@@ -29,6 +29,22 @@ SupportModelKind parse_support_model(std::string_view text) {
                               std::string(text) + "'");
 }
 
+std::vector<StructurePrediction> apply_structure_classes(const StructureClassifier& model,
+                                                         const Segmentation& segmentation,
+                                                         const DepthStageResult& depth,
+                                                         const RgbImage& rgb, support::Scene& scene) {
+  const RgbImage grey = rgb.empty() ? RgbImage::filled(depth.depth.width(), depth.depth.height(),
+                                                       {128, 128, 128})
+                                    : RgbImage{};
+  std::vector<StructurePrediction> out = model.predict(segmentation, depth, rgb.empty() ? grey : rgb);
+  for (const StructurePrediction& p : out) {
+    if (const auto i = scene.index_of_label(p.id)) {
+      scene.regions[*i].structure = to_support(p.cls);
+    }
+  }
+  return out;
+}
+
 SceneSupportModel::SceneSupportModel(const support::Scene& scene, SupportModelKind kind,
                                      const LearnedSupportModel* learned)
     : kind_(kind), geometric_(scene) {

@@ -412,28 +412,16 @@ int run_scaling(const EvalCliOptions& o, const EvalModels& models) {
   return 0;
 }
 
-/// Applies the structure classifier's predictions to a segmented scene's regions, as the
-/// pipeline's structure stage does (a region it does not classify keeps kUnknown).
-void classify_structure(const EvalModels& models, const classify::LabelledFrame& lf,
-                        support::Scene& scene) {
-  if (!models.structure) return;
-  const RgbImage rgb = lf.rgb.empty() ? RgbImage::filled(lf.depth.depth.width(),
-                                                         lf.depth.depth.height(), {128, 128, 128})
-                                      : lf.rgb;
-  for (const auto& p : models.structure->predict(lf.segmentation, lf.depth, rgb)) {
-    if (const auto i = scene.index_of_label(p.id)) {
-      scene.regions[*i].structure = classify::to_support(p.cls);
-    }
-  }
-}
-
 /// The segmented half of a labelled frame: the segmenter's regions with the structure classes
 /// the classifier gives them, matched to the ground-truth objects.
 Sample segmented_sample(const classify::LabelledFrame& lf, const Sample& gt, const EvalModels& models,
                         double overlap) {
   Sample sg;
   sg.scene = support::build_scene(lf.segmentation, lf.depth);
-  classify_structure(models, lf, sg.scene);
+  if (models.structure) {
+    (void)classify::apply_structure_classes(*models.structure, lf.segmentation, lf.depth, lf.rgb,
+                                            sg.scene);
+  }
   sg.objects = objects_of(sg.scene, plan::match_regions(lf.truth, lf.segmentation.labels, overlap));
   sg.truth = gt.truth;
   sg.truth_objects = gt.truth_objects;

@@ -14,6 +14,9 @@
 #include "unstack/plan/truth.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/segment/segmentation_io.hpp"
+#include "unstack/classify/structure.hpp"
+#include "unstack/classify/support_classifier.hpp"
+#include "unstack/classify/support_model.hpp"
 #include "unstack/support/geometric.hpp"
 #include "unstack/support/scene.hpp"
 #include "unstack/support/synth_scene.hpp"
@@ -36,10 +39,11 @@ struct PlanCliOptions {
   SourceOptions source;
   std::string target;
   std::string out;
-  std::string classifier = "geometric";
+  std::string classifier = "fused";
+  std::string models;  ///< folder of support.yml and structure.yml; empty = config/models
   std::string regions = "segmented";
   std::string support_truth;  ///< OSD support ground truth folder (classifier "truth" on OSD)
-  std::string filter = "joint-bilateral";
+  std::string filter;  ///< empty: the depth stage's default (the pipeline's)
   bool all_pairs = false;
   bool no_check = false;
   double margin = 0.0;
@@ -131,9 +135,10 @@ std::uint16_t resolve_target(const Target& t, const std::string& spec, const Lab
 
 int run_plan(const PlanCliOptions& o) {
   const Target target = parse_target(o.target);
-  if (o.classifier != "geometric" && o.classifier != "truth") {
+  if (o.classifier != "geometric" && o.classifier != "learned" && o.classifier != "fused" &&
+      o.classifier != "truth") {
     throw UsageError(std::string("--classifier") + ": " + "'" + o.classifier +
-                                                   "' is not available: geometric or truth");
+                     "' is not available: fused, learned, geometric or truth");
   }
   if (o.regions != "segmented" && o.regions != "ground-truth") {
     throw UsageError(std::string("--regions") + ": " + "expected segmented or ground-truth");
@@ -157,9 +162,22 @@ int run_plan(const PlanCliOptions& o) {
   if (o.regions == "ground-truth" && !rec->info().has_labels) {
     throw InputError(rec->info().location, "--regions ground-truth: the source has no labels");
   }
+  // The models the pipeline uses: structure classes for segmented regions, the support network
+  // for the learned and fused classifiers.
+  const auto model_path = [&](const fs::path& fallback) {
+    return o.models.empty() ? fallback : fs::path(o.models) / fallback.filename();
+  };
+  std::optional<classify::StructureClassifier> structure;
+  std::optional<classify::LearnedSupportModel> network;
+  if (o.classifier != "truth") {
+    structure = classify::StructureClassifier::load(model_path(classify::default_structure_model()));
+  }
+  if (o.classifier == "learned" || o.classifier == "fused") {
+    network = classify::LearnedSupportModel::load(model_path(classify::default_support_model()));
+  }
   fs::create_directories(o.out);
   SegmenterConfig config;
-  config.depth.filter = parse_depth_filter(o.filter);
+  if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
   const Segmenter segmenter(rec->info().calibration, config);
   plan::PlanOptions popt;
   popt.inference = o.all_pairs ? plan::Inference::kAllPairs : plan::Inference::kHierarchical;
@@ -191,9 +209,16 @@ int run_plan(const PlanCliOptions& o) {
     }
     Segmentation seg;
     support::Scene scene;
+    std::vector<RegionStructure> classes;
     if (o.regions == "segmented") {
-      seg = segmenter.segment(depth, f->rgb() ? *f->rgb() : RgbImage{});
+      const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
+      seg = segmenter.segment(depth, rgb);
       scene = support::build_scene(seg, depth);
+      if (structure) {
+        for (const auto& p : classify::apply_structure_classes(*structure, seg, depth, rgb, scene)) {
+          classes.push_back({p.id, p.cls, p.probability});
+        }
+      }
     } else {
       seg.labels = *truth_objects;
       seg.regions = describe_regions(seg.labels, depth.cloud);
@@ -213,7 +238,7 @@ int run_plan(const PlanCliOptions& o) {
         scene = support::build_scene_from_labels(seg.labels, depth, specs);
       }
     }
-    write_segmentation(o.out, n, *f, seg);
+    write_segmentation(o.out, n, *f, seg, classes);
     try {
       if (scene.size() == 0 ||
           std::none_of(scene.regions.begin(), scene.regions.end(),
@@ -222,9 +247,11 @@ int run_plan(const PlanCliOptions& o) {
                               "the scene is empty: no object regions");
       }
       const std::uint16_t target_id = resolve_target(target, o.target, seg.labels, truth_objects);
-      std::unique_ptr<support::PairClassifier> classifier;
-      if (o.classifier == "geometric") {
-        classifier = std::make_unique<support::GeometricSupportModel>(scene);
+      std::unique_ptr<classify::SceneSupportModel> model;
+      std::unique_ptr<support::PairClassifier> truth;
+      if (o.classifier != "truth") {
+        model = std::make_unique<classify::SceneSupportModel>(
+            scene, classify::parse_support_model(o.classifier), network ? &*network : nullptr);
       } else {
         // Ground truth through the regions' best-matching objects (docs/EVAL.md).
         const auto match = plan::match_regions(*truth_objects, seg.labels);
@@ -247,9 +274,10 @@ int run_plan(const PlanCliOptions& o) {
           const plan::OsdSupportTruth truth = *it;
           fn = [truth](int a, int b) { return truth.support(a, b); };
         }
-        classifier = std::make_unique<plan::TruthClassifier>(std::move(objects), std::move(fn));
+        truth = std::make_unique<plan::TruthClassifier>(std::move(objects), std::move(fn));
       }
-      const plan::FramePlan p = plan::plan_scene(scene, target_id, *classifier, popt);
+      const plan::FramePlan p =
+          plan::plan_scene(scene, target_id, model ? model->classifier() : *truth, popt);
       nlohmann::ordered_json j;
       j["frame"] = n;
       j["source"] = rec->info().location;
@@ -283,8 +311,11 @@ UNSTACK_COMMAND(plan, "Plan the removal order for a target, per frame (segmentat
                       ->required();
                   app.add_option("--out", o->out, "Output folder")->required();
                   app.add_option("--classifier", o->classifier,
-                                 "Pair classifier: geometric (default, no training) or truth "
-                                 "(ground truth of synth: or OSD scenes; checks, not results)");
+                                 "Support model: fused (default, the pipeline's), learned, "
+                                 "geometric (no training), or truth (ground truth of synth: or OSD "
+                                 "scenes; checks, not results)");
+                  app.add_option("--models", o->models,
+                                 "Folder of support.yml and structure.yml (default config/models)");
                   app.add_option("--regions", o->regions,
                                  "segmented (default: the segmenter's regions) or ground-truth "
                                  "(the source's instance labels)");
@@ -297,7 +328,8 @@ UNSTACK_COMMAND(plan, "Plan the removal order for a target, per frame (segmentat
                   app.add_option("--stability-margin", o->margin,
                                  "Centre of mass distance inside the support polygon, metres");
                   app.add_option("--depth-filter", o->filter,
-                                 "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+                                 "Depth stage filter: domain-transform (default, the pipeline's), "
+                                 "none, box, joint-bilateral, guided, fgs");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
                   return [o] { return run_plan(*o); };
                 });

@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 struct SegmentOptions {
   SourceOptions source;
   std::string out;
-  std::string filter = "joint-bilateral";
+  std::string filter;  ///< empty: the depth stage's default (the pipeline's)
   std::size_t max_frames = 0;
   std::string structure_model;  ///< empty = the default model
   bool no_structure = false;
@@ -37,7 +37,7 @@ int run_segment(const SegmentOptions& o) {
   auto rec = open_source(o.source);
   fs::create_directories(o.out);
   SegmenterConfig config;
-  config.depth.filter = parse_depth_filter(o.filter);
+  if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
   const Segmenter segmenter(rec->info().calibration, config);
   install_interrupt_handlers();
   const std::size_t total = o.max_frames ? std::min(o.max_frames, rec->size()) : rec->size();
@@ -79,7 +79,8 @@ UNSTACK_COMMAND(segment, "Segment frames into planes and objects (labels, overla
                   add_source_options(app, o->source);
                   app.add_option("--out", o->out, "Output folder")->required();
                   app.add_option("--depth-filter", o->filter,
-                                 "Depth stage filter: none, box, joint-bilateral, guided, fgs");
+                                 "Depth stage filter: domain-transform (default, the pipeline's), "
+                                 "none, box, joint-bilateral, guided, fgs");
                   app.add_option("--max-frames", o->max_frames, "Stop after this many frames");
                   app.add_option("--structure-model", o->structure_model,
                                  "Structure-class model (default config/models/structure.yml, "

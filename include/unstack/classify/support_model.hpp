@@ -7,6 +7,9 @@
 #include <cstdint>
 #include <optional>
 #include <string_view>
+#include <vector>
+
+#include "unstack/classify/structure.hpp"
 
 #include "unstack/support/fusion.hpp"
 #include "unstack/support/geometric.hpp"
@@ -19,6 +22,15 @@ struct Scene;
 namespace unstack::classify {
 
 class LearnedSupportModel;
+
+/// The structure classes of a segmentation's regions (`rgb` empty: a grey image, as the pipeline's
+/// structure stage uses for a frame without colour), written into the regions of `scene` built from
+/// that segmentation (a region the model does not classify keeps its class). Returns the
+/// predictions, e.g. for N.json.
+std::vector<StructurePrediction> apply_structure_classes(const StructureClassifier& model,
+                                                         const Segmentation& segmentation,
+                                                         const DepthStageResult& depth,
+                                                         const RgbImage& rgb, support::Scene& scene);
 
 /// Which pair classifier a plan uses.
 enum class SupportModelKind : std::uint8_t {
