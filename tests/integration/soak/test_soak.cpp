@@ -1,13 +1,14 @@
 // Soak: `unstack replay DUMP --loop`, DUMP = `unstack convert synth:11:sequence:20` (a scene over
 // time: objects removed, so the scene changes within every loop, docs/SYNTH.md; converted once so
-// the loop measures the pipeline, not the renderer) for UNSTACK_SOAK_SECONDS (default 60), sampled
-// every 0.5 s, then SIGINT. Asserts, start (the first fifth, after a warm-up loop)
+// the loop measures the pipeline, not the renderer) with a target (the sequence's most loaded
+// object that no event touches), so every loop re-plans, for UNSTACK_SOAK_SECONDS (default 60),
+// sampled every 0.5 s, then SIGINT. Asserts, start (the first fifth, after a warm-up loop)
 // against end (the last fifth):
 // - resident memory flat: RSS at the end at most 10 % + 16 MiB above RSS at the start;
 // - latency stable: p99 at the end at most 2x p99 at the start + 20 ms (the machine is shared);
-// - re-plans: once the pipeline reports any (stats "replans"; the lead's change detector), the
-//   count per loop of the deterministic sequence must not drift: the last complete loop's re-plans
-//   equal the first's, counted from the events' "replan" key.
+// - re-plans: the pipeline re-plans (stats "replans" > 0), and the count per loop of the
+//   deterministic sequence does not drift: the last complete loop's re-plans equal the second's
+//   (the first starts from nothing), counted from the events' "plan_state": "new".
 // Prints the figures (duration, frames, loops, RSS and p99 at start and end) for docs/HARDENING.md.
 #include <gtest/gtest.h>
 
@@ -16,7 +17,9 @@
 #include <nlohmann/json.hpp>
 
 #include "../faults/spawn.hpp"
+#include "synth_targets.hpp"
 #include "test_support.hpp"
+#include "unstack/synth/recording.hpp"
 
 namespace unstack {
 namespace {
@@ -40,10 +43,13 @@ TEST(Soak, LoopedReplayKeepsMemoryAndLatencyFlat) {
                                              dump.string(),
                                          600);
   ASSERT_EQ(conv.exit_code, 0) << conv.output;
+  const synth::SynthRecording rec({11, synth::SceneKind::kSequence, kLoopFrames});
+  const int target = testing::most_loaded_untouched_object(rec.sequence());
+  ASSERT_NE(target, 0);
   const auto out = t / "events.jsonl", err = t / "stderr.txt", stats = t / "stats.json";
   testing::Child c(UNSTACK_EXE,
-                   {"replay", dump.string(), "--loop", "--frames",
-                    "--stats", stats.string()},
+                   {"replay", dump.string(), "--loop", "--frames", "--target",
+                    "label:" + std::to_string(target), "--stats", stats.string()},
                    out, err);
   ASSERT_GT(c.pid(), 0);
   struct Sample {
@@ -102,26 +108,29 @@ TEST(Soak, LoopedReplayKeepsMemoryAndLatencyFlat) {
   EXPECT_EQ(s["frames"].get<std::size_t>(), n);
   EXPECT_EQ(s["failed"], 0);
 
-  // Re-plans per loop: only once the pipeline makes any.
+  // Re-plans per loop.
   const std::size_t replans = s.value("replans", 0);
-  if (replans > 0) {
-    std::vector<std::size_t> per_loop;
-    std::int64_t last_index = -1;
-    bool have_key = false;
-    for (const auto& ev : events) {
-      const std::int64_t idx = ev["index"].get<std::int64_t>();
-      if (idx <= last_index || per_loop.empty()) per_loop.push_back(0);
-      last_index = idx;
-      if (ev.contains("replan")) {
-        have_key = true;
-        if (ev["replan"].is_boolean() ? ev["replan"].get<bool>() : ev["replan"].get<double>() != 0) ++per_loop.back();
-      }
+  ASSERT_GT(replans, 0u) << "a soak with a target must re-plan: " << e;
+  std::vector<std::size_t> per_loop;
+  std::int64_t last_index = -1;
+  std::size_t counted = 0;
+  for (const auto& ev : events) {
+    const std::int64_t idx = ev["index"].get<std::int64_t>();
+    if (idx <= last_index || per_loop.empty()) per_loop.push_back(0);
+    last_index = idx;
+    if (ev.value("plan_state", "") == "new") {
+      ++per_loop.back();
+      ++counted;
     }
-    ASSERT_TRUE(have_key) << "stats count " << replans << " re-plans but no event says which frame (key 'replan')";
-    ASSERT_GE(per_loop.size(), 3u);
-    // The first and the last complete loops (the last entry may be a partial loop).
-    EXPECT_EQ(per_loop[per_loop.size() - 2], per_loop[0]) << "re-plans per loop drifted";
   }
+  EXPECT_EQ(counted, replans) << "events and stats disagree on the re-plans";
+  ASSERT_GE(per_loop.size(), 4u);
+  std::string loops;
+  for (const std::size_t k : per_loop) loops += std::to_string(k) + " ";
+  std::printf("soak: re-plans per loop: %s\n", loops.c_str());
+  // The second and the last complete loops (the last entry may be a partial loop).
+  EXPECT_EQ(per_loop[per_loop.size() - 2], per_loop[1]) << "re-plans per loop drifted: " << loops;
+  EXPECT_GT(per_loop[1], 0u) << loops;
 }
 
 }  // namespace
