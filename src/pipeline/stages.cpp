@@ -12,6 +12,9 @@
 namespace unstack::pipeline {
 
 Pipeline make_frame_pipeline(const PipelineConfig& config) {
+  // The support scene is built only for a plan: without a target nothing is planned and the
+  // geometry stage (~9 ms per new segmentation) would be wasted.
+  const bool plans = config.target.has_value();
   Pipeline p;
   p.add(DepthStage(config.calibration));
   if (config.level == PipelineLevel::kDepth) return p;
@@ -20,8 +23,8 @@ Pipeline make_frame_pipeline(const PipelineConfig& config) {
     Pipeline scene;
     scene.add(SmoothStage(config.calibration, config.segment.depth))
         .add(SegmentStage(config.calibration, config.segment))
-        .add(StructureStage(config.plan.models_dir))
-        .add(SceneGeometryStage());
+        .add(StructureStage(config.plan.models_dir));
+    if (plans) scene.add(SceneGeometryStage());
     auto replan = [](const FrameContext& ctx) { return ctx.at<SceneChange>().verdict.replan; };
     auto publish = [](const FrameContext* done, bool fresh, FrameContext& ctx) {
       SceneSegmentation seg;
@@ -30,7 +33,7 @@ Pipeline make_frame_pipeline(const PipelineConfig& config) {
       if (done != nullptr) {
         seg = done->at<SceneSegmentation>();
         structure = done->at<SceneStructure>();
-        geometry = done->at<SceneGeometry>();
+        if (const auto* g = done->get<SceneGeometry>()) geometry = *g;
       }
       seg.fresh = seg.fresh && fresh;
       structure.fresh = structure.fresh && fresh;
@@ -49,7 +52,7 @@ Pipeline make_frame_pipeline(const PipelineConfig& config) {
     p.add(SmoothStage(config.calibration, config.segment.depth));
     p.add(SegmentStage(config.calibration, config.segment));
     p.add(StructureStage(config.plan.models_dir));
-    p.add(SceneGeometryStage());
+    if (plans) p.add(SceneGeometryStage());
   }
   if (config.target) {
     const std::string dir =

@@ -100,9 +100,9 @@ TEST(PerceptionStages, DepthLevelIsRegistrationOnly) {
   const Pipeline q = make_frame_pipeline(full);
   std::vector<std::string> names;
   for (const auto& s : q.stages()) names.push_back(s.name);
-  EXPECT_EQ(names,
-            (std::vector<std::string>{"depth", "change", "smooth", "segment", "structure",
-                                      "geometry", "plan"}));
+  // No target: nothing is planned, so no support scene is built.
+  EXPECT_EQ(names, (std::vector<std::string>{"depth", "change", "smooth", "segment", "structure",
+                                             "plan"}));
   PipelineConfig targeted;
   targeted.target = "px:320,240";
   std::vector<std::string> with_target;
