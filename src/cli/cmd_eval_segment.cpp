@@ -44,9 +44,16 @@ struct EvalOptions {
 /// Applies "name=value" to the numeric SegmenterConfig fields (for parameter studies).
 void apply_setting(SegmenterConfig& c, const std::string& kv) {
   const auto eq = kv.find('=');
-  if (eq == std::string::npos) throw std::invalid_argument("--set expects NAME=VALUE: " + kv);
+  if (eq == std::string::npos) throw UsageError("--set expects NAME=VALUE: " + kv);
   const std::string k = kv.substr(0, eq);
-  const double v = std::stod(kv.substr(eq + 1));
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(kv.substr(eq + 1), &used);
+    if (used != kv.size() - eq - 1) throw std::invalid_argument("trailing characters");
+  } catch (const std::exception&) {
+    throw UsageError("--set " + kv + ": the value is not a number");
+  }
   std::map<std::string, double*> d = {{"depth_abs", &c.depth_abs},
                                       {"depth_rel", &c.depth_rel},
                                       {"smooth_angle_deg", &c.smooth_angle_deg},
@@ -58,6 +65,10 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},
                                       {"plane_angle_deg", &c.plane_angle_deg},
+                                      {"interior_share", &c.interior_share},
+                                      {"interior_concavity", &c.interior_concavity},
+                                      {"interior_margin", &c.interior_margin},
+                                      {"interior_inside", &c.interior_inside},
                                       {"sigma_colour", &c.depth.sigma_colour},
                                       {"dt_sigma_space", &c.depth.dt_sigma_space},
                                       {"dt_sigma_colour", &c.depth.dt_sigma_colour},
@@ -81,7 +92,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
   } else if (k == "min_patch_pixels") {
     c.min_patch_pixels = static_cast<std::size_t>(v);
   } else {
-    throw std::invalid_argument("--set: unknown parameter '" + k + "'");
+    throw UsageError("--set: unknown parameter '" + k + "'");
   }
 }
 

@@ -133,5 +133,18 @@ TEST(CmdEvalSegmentSynth, OneSourceKeepsTheSingleSourceFormat) {
   EXPECT_EQ(testing::run_unstack("eval-segment synth:9 /nonexistent/x.pcd").exit_code, 3);
 }
 
+// --set: every SegmenterConfig field it names takes effect (the interior merge rule off changes
+// nothing here but must be accepted); a bad name or value is a usage error naming it.
+TEST(CmdEvalSegmentSynth, SetOverridesAndRejectsBadSettings) {
+  const auto ok = testing::run_unstack(
+      "eval-segment synth:9 --no-pcl --set interior_share=2 --set interior_inside=0.9", 300);
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  for (const char* bad : {"interior_bogus=1", "interior_share=abc", "interior_share"}) {
+    const auto r = testing::run_unstack(std::string("eval-segment synth:9 --no-pcl --set ") + bad, 60);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--set"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace
 }  // namespace unstack
