@@ -69,12 +69,13 @@ int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const Sou
   const auto& st = replayer.stats();
   std::fprintf(stderr,
                "replayed %llu frames (%llu corrupt skipped, %llu loops, %llu dropped) in %.3f s, "
-               "%.1f frames/s\n",
+               "%.1f frames/s%s\n",
                static_cast<unsigned long long>(r.frames),
                static_cast<unsigned long long>(st.corrupt),
                static_cast<unsigned long long>(st.loops),
                static_cast<unsigned long long>(r.dropped), r.elapsed_s,
-               r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0);
+               r.elapsed_s > 0 ? static_cast<double>(r.frames) / r.elapsed_s : 0.0,
+               interrupted() ? " (interrupted)" : "");
   if (o.profile) pipeline::write_profile_table(std::cerr, r);
   if (!o.stats.empty()) pipeline::write_stats(o.stats, r);
   if (!o.trace.empty()) pipeline::write_chrome_trace(o.trace, r);

@@ -1,7 +1,6 @@
 #include "unstack/io/replay.hpp"
 
 #include <stdexcept>
-#include <thread>
 
 #include "unstack/core/error.hpp"
 
@@ -17,8 +16,20 @@ Replayer::Replayer(Recording& recording, ReplayOptions options)
   if (recording_.size() > 0) recording_.seek(index_);
 }
 
+void Replayer::interrupt() {
+  {
+    const std::lock_guard lock(wait_mutex_);
+    interrupted_ = true;
+  }
+  wake_.notify_all();
+}
+
 std::optional<Frame> Replayer::next() {
   for (;;) {
+    {
+      const std::lock_guard lock(wait_mutex_);
+      if (interrupted_) return std::nullopt;
+    }
     if (options_.max_frames && stats_.yielded >= *options_.max_frames) return std::nullopt;
     if (index_ >= recording_.size()) {
       if (!options_.loop || recording_.size() == 0 || stats_.yielded == 0) return std::nullopt;
@@ -54,7 +65,10 @@ std::optional<Frame> Replayer::next() {
         const auto due = *wall_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                             std::chrono::duration<double>((t - recorded_start_) /
                                                                           options_.speed));
-        if (due > now) std::this_thread::sleep_until(due);
+        // Wait for the due time, or for interrupt() (a long gap in the recording must not hold
+        // up a stop).
+        std::unique_lock lock(wait_mutex_);
+        if (wake_.wait_until(lock, due, [this] { return interrupted_; })) return std::nullopt;
       }
     }
     FrameData data = frame->data();

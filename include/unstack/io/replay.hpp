@@ -5,7 +5,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <condition_variable>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +42,9 @@ class Replayer final : public FrameSource {
   /// The next frame at its due time. Corrupt frames are skipped and counted (reported through the
   /// callback), or rethrown as FrameError when strict.
   std::optional<Frame> next() override;
+  /// Wakes a next() waiting for a frame's due time (paced replay): it returns nothing, and so does
+  /// every later call. Thread-safe.
+  void interrupt() override;
   [[nodiscard]] const ReplayStats& stats() const noexcept { return stats_; }
   /// Called with each corrupt-frame error before it is skipped.
   void on_problem(std::function<void(const FrameError&)> callback) { on_problem_ = std::move(callback); }
@@ -53,6 +58,9 @@ class Replayer final : public FrameSource {
   double recorded_start_ = 0.0;
   double loop_offset_ = 0.0;  ///< recorded seconds added per completed loop
   std::function<void(const FrameError&)> on_problem_;
+  std::mutex wait_mutex_;
+  std::condition_variable wake_;
+  bool interrupted_ = false;  ///< guarded by wait_mutex_
 };
 
 }  // namespace unstack
