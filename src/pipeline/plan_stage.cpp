@@ -184,6 +184,21 @@ void PlanStage::process(FrameContext& ctx) {
   }
   ctx.count("cache_hits", cached.hits_);
   ctx.count("classifier_calls", cached.misses_);
+  // Drop the answers about regions that are gone or have changed since: versions only grow, so
+  // they would never be asked for again and would pile up over a long run.
+  {
+    std::map<std::uint16_t, std::uint64_t> current;
+    for (std::size_t i = 0; i < labels.size(); ++i) current[labels[i]] = versions[i];
+    const auto is_current = [&](std::uint16_t id, std::uint64_t v) {
+      const auto it = current.find(id);
+      return it != current.end() && it->second == v;
+    };
+    std::erase_if(st.pairs, [&](const auto& kv) {
+      const auto& [ia, va, ib, vb] = kv.first;
+      return !is_current(ia, va) || !is_current(ib, vb);
+    });
+    st.cache.entries = st.pairs.size();
+  }
   st.plan = plan;
   st.planned_segmentation = seg.segmentation;
   st.planned_target = target_regions;
@@ -193,7 +208,8 @@ void PlanStage::process(FrameContext& ctx) {
   ctx.event()["plan_state"] = "new";
   ctx.event()["plan"] = nlohmann::json::parse(plan::to_json(*plan).dump());
   ctx.event()["order"] = plan->order;
-  ctx.event()["cache"] = {{"hits", cached.hits_}, {"calls", cached.misses_}};
+  ctx.event()["cache"] = {
+      {"hits", cached.hits_}, {"calls", cached.misses_}, {"entries", st.cache.entries}};
   ctx.put(std::move(out));
 }
 

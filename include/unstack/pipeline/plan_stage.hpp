@@ -77,6 +77,9 @@ class SceneGeometryStage {
 struct PairCacheStats {
   std::uint64_t hits = 0;
   std::uint64_t misses = 0;
+  /// Answers kept after the last plan: only those about regions of that plan's scene as they are
+  /// (older versions of a region never come back), so the cache stays bounded in a long run.
+  std::uint64_t entries = 0;
 };
 
 /// Stateful; after the structure stage (SceneStructure). Without a target stage in the pipeline it

@@ -27,6 +27,8 @@ struct PlanEvent {
   std::uint64_t frame = 0;
   std::vector<std::uint16_t> order;   // region ids
   std::vector<int> order_gt;          // the same mapped to ground-truth object ids
+  std::size_t cache_entries = 0;      // pair answers the plan stage keeps after this plan
+  std::size_t regions = 0;            // regions of the plan's scene
 };
 
 // The ground-truth object under most of a region's pixels.
@@ -69,6 +71,8 @@ RunOut run_sequence(const synth::SynthRecording& rec, const std::vector<Frame>& 
         PlanEvent e;
         e.frame = ctx.frame().sequence();
         e.order = out.plan->order;
+        e.cache_entries = ctx.event().at("cache").at("entries").get<std::size_t>();
+        e.regions = out.plan->regions.size();
         for (auto id : e.order) e.order_gt.push_back(gt_label_of(seg, *ctx.frame().labels(), id));
         run.plans.push_back(e);
       },
@@ -132,6 +136,11 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
                 e.order_gt == gt.removal_order ? " (exact)" : "");
   }
   RecordProperty("exact_orders", static_cast<int>(exact));
+  // The pair cache keeps only answers about the current scene's regions: bounded by its pairs.
+  for (const auto& e : seq_run.plans) {
+    EXPECT_GT(e.cache_entries, 0u) << "frame " << e.frame;
+    EXPECT_LE(e.cache_entries, e.regions * (e.regions - 1)) << "frame " << e.frame;
+  }
   // Unchanged regions are not classified again: later plans hit the pair cache.
   ASSERT_TRUE(seq_run.result.counters.count("cache_hits"));
   EXPECT_GT(seq_run.result.counters.at("cache_hits"), 0u);
