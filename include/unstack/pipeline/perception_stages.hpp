@@ -75,7 +75,11 @@ class SmoothStage {
   void process(FrameContext& ctx) const;
 
  private:
-  DepthStage stage_;
+  // Qualified: an unqualified DepthStage named unstack::pipeline::DepthStage (depth_stage.hpp, the
+  // registration stage) in a file that included that header first and unstack::DepthStage (the
+  // smoothing) elsewhere: two layouts of SmoothStage in one program, whose destructor then freed
+  // garbage (found by ASan; tests/unit/pipeline/test_smooth_stage_layout.cpp).
+  ::unstack::DepthStage stage_;
 };
 
 /// Stateful: segments the first frame, re-segments the changed area after a settled change (region
