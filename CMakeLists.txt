@@ -16,6 +16,7 @@ option(UNSTACK_SANITIZE_ADDRESS "Build with AddressSanitizer + UndefinedBehavior
 option(UNSTACK_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(UNSTACK_BUILD_TESTS "Build the tests" ON)
 option(UNSTACK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(UNSTACK_BUILD_TOOLS "Build the hand-run evaluation tools in tests/ (synth_compare, target_eval)" ON)
 option(UNSTACK_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang; instruments all code)" OFF)
 
 add_library(unstack_warnings INTERFACE)

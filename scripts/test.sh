@@ -2,8 +2,14 @@
 # The test command (README; .ci/run calls it). Steps, each timed ("== step NAME: N s"):
 #   1. release  packages + Release build + the whole ctest suite (scripts/setup.sh)
 #   2. fuzz     every libFuzzer target for UNSTACK_CI_FUZZ_SECONDS s (preset fuzz, scripts/fuzz.sh)
-#   3. asan     the whole suite under AddressSanitizer + UBSan (preset asan), bounded soak excluded
-#   4. tsan     the pipeline tests (pipeline, live, faults) under ThreadSanitizer (preset tsan)
+#   3. asan     the whole suite under AddressSanitizer + UBSan (preset asan: the libraries, `unstack`
+#               and the test programs; no benchmarks, fuzzers, hand-run tools or soak)
+#   4. tsan     the pipeline tests (pipeline, background, replan, live, faults) under ThreadSanitizer
+#               (preset tsan, only their targets)
+# Sanitizer builds run several times slower: their presets set UNSTACK_TEST_TIME_SCALE (asan 5,
+# tsan 10), which multiplies every test's CTest timeout and, through the environment CTest gives
+# each test, every time bound inside the tests (tests/test_support.hpp, docs/HARDENING.md).
+# The Release suite keeps its bounds exactly (scale 1).
 # Switches (environment):
 #   UNSTACK_CI_SANITIZERS=1    run steps 2-4 (default 0: the Release suite only)
 #   UNSTACK_CI_FUZZ / UNSTACK_CI_ASAN / UNSTACK_CI_TSAN = 0 or 1   one step (.ci/run: fuzz on)
@@ -47,10 +53,10 @@ fi
 
 if [ "$do_asan" = "1" ]; then
   begin asan
-  [ -f build-asan/build.ninja ] || cmake --preset asan >/dev/null
+  cmake --preset asan >/dev/null  # (re)applies the preset's cache, UNSTACK_TEST_TIME_SCALE included
   cmake --build build-asan -j "$jobs"
   # detect_leaks: LeakSanitizer too. The soak test measures the Release binary's memory; under ASan
-  # it would measure ASan's quarantine, so it is left out here.
+  # it would measure ASan's quarantine, so the asan build leaves it out (and -E, for an old tree).
   # No strict_string_checks: Debian's fakenect library (loaded into unstack by the live tests) calls
   # strchr on a frame buffer that is not NUL-terminated, which strict checking reports as a
   # heap-buffer-overflow in freenect_process_events (docs/HARDENING.md, "Sanitizers").
@@ -62,7 +68,7 @@ fi
 
 if [ "$do_tsan" = "1" ]; then
   begin tsan
-  [ -f build-tsan/build.ninja ] || cmake --preset tsan >/dev/null
+  cmake --preset tsan >/dev/null
   # Debian's libtbb.so is not built with -fsanitize=thread: its scheduler's synchronisation is
   # invisible to TSan, so task memory it recycles looks like races. tsan.supp suppresses only
   # frames of oneTBB, and libOpenNI2's own mutex misuse at start-up (docs/PIPELINE.md,

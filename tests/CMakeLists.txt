@@ -4,19 +4,32 @@ include(GoogleTest)
 set(UNSTACK_REAL_DATA_DIR "${UNSTACK_SHARED_DIR}/data/real" CACHE PATH
     "The shared real Kinect captures (tests that need them skip when absent)")
 
+# How many times slower than Release this build's code runs (a whole number, 1 for Release; the
+# asan and tsan presets set it). Every test's CTest TIMEOUT is multiplied by it and every test runs
+# with UNSTACK_TEST_TIME_SCALE set to it, which scales the tests' own time bounds
+# (tests/test_support.hpp, time_scale(); docs/HARDENING.md, "Sanitizers").
+set(UNSTACK_TEST_TIME_SCALE 1 CACHE STRING
+    "Factor for every test time bound and CTest timeout (sanitizer builds: > 1)")
+if(NOT UNSTACK_TEST_TIME_SCALE MATCHES "^[1-9][0-9]*$")
+  message(FATAL_ERROR "UNSTACK_TEST_TIME_SCALE must be a whole number >= 1, not '${UNSTACK_TEST_TIME_SCALE}'")
+endif()
+
 # unstack_add_gtest(NAME SOURCES a.cpp b.cpp LIBS unstack_x ...)
-# Every test gets a timeout; the test binaries know where the shared data, the bundled config and
-# the `unstack` executable are.
+# Every test gets a timeout (TIMEOUT, default 300 s, times UNSTACK_TEST_TIME_SCALE); the test
+# binaries know where the shared data, the bundled config and the `unstack` executable are.
 function(unstack_add_gtest name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  math(EXPR T_TIMEOUT "${T_TIMEOUT} * ${UNSTACK_TEST_TIME_SCALE}")
+  math(EXPR discovery "120 * ${UNSTACK_TEST_TIME_SCALE}")
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gmock GTest::gtest_main unstack_warnings
                         unstack_testing ${T_LIBS})
-  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 120
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT ${discovery}
                        PROPERTIES TIMEOUT ${T_TIMEOUT}
+                                  ENVIRONMENT "UNSTACK_TEST_TIME_SCALE=${UNSTACK_TEST_TIME_SCALE}"
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 

@@ -126,7 +126,7 @@ TEST(Cli, FakenectPlaysConvertedDump) {
   TempDir t;
   ASSERT_EQ(run_unstack("convert " + testing::real_data("openiss-desk").string() + " --to " +
                         (t / "d").string()).exit_code, 0);
-  const std::string cmd = std::string("timeout 60 ") + FAKENECT_EXE + " " + (t / "d").string() + " " +
+  const std::string cmd = "timeout " + std::to_string(testing::scaled_s(60)) + " " + FAKENECT_EXE + " " + (t / "d").string() + " " +
                           FAKENECT_PROBE + " 5 2>/dev/null";
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);

@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "test_support.hpp"
+
 extern char** environ;
 
 namespace unstack::testing {
@@ -61,10 +63,10 @@ class Child {
     if (running()) ::kill(pid_, sig);
   }
 
-  /// Waits at most `timeout_s` for the exit; the exit code, 128 + signal if killed by one, or -1
-  /// on timeout (the child is then killed).
+  /// Waits at most `timeout_s` (times time_scale()) for the exit; the exit code, 128 + signal if
+  /// killed by one, or -1 on timeout (the child is then killed).
   int wait(double timeout_s) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(scaled(timeout_s));
     while (running()) {
       int st = 0;
       const pid_t r = ::waitpid(pid_, &st, WNOHANG);
@@ -85,14 +87,20 @@ class Child {
     return code_;
   }
 
-  /// Polls `ready` every 50 ms for at most `timeout_s` while the child runs; false on timeout or
-  /// when the child ended first.
+  /// Polls `ready` every 50 ms for at most `timeout_s` (times time_scale()) while the child runs;
+  /// false on timeout or when the child ended first.
   bool wait_until(const std::function<bool()>& ready, double timeout_s) const {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(scaled(timeout_s));
     while (std::chrono::steady_clock::now() < until) {
       if (ready()) return true;
-      int st = 0;
-      if (::waitpid(pid_, &st, WNOHANG | WNOWAIT) == pid_) return ready();
+      // Has the child ended? waitid with WNOWAIT leaves it waitable for wait(). (waitpid does not
+      // take WNOWAIT: it failed with EINVAL, so a child that exited early was waited for until
+      // the timeout.)
+      siginfo_t info{};
+      if (::waitid(P_PID, static_cast<id_t>(pid_), &info, WEXITED | WNOHANG | WNOWAIT) == 0 &&
+          info.si_pid == pid_) {
+        return ready();
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return false;

@@ -52,7 +52,7 @@ struct Interrupted {
 };
 
 /// Starts `unstack ARGS`, waits for `lines` lines on stdout (at most 90 s), sends `sig` and waits
-/// at most 30 s for the exit.
+/// at most 30 s for the exit (both times time_scale(): Child scales its waits).
 Interrupted interrupt_after(const std::string& args, std::size_t lines, int sig, const TempDir& t,
                             const std::vector<std::string>& env = {}) {
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
@@ -82,7 +82,7 @@ TEST(Faults, SignalDuringReplayLeavesValidJsonLines) {
                                          " --stats " + stats.string(),
                                      12, sig, t);
       EXPECT_EQ(r.exit_code, 130) << r.err;
-      EXPECT_LT(r.exit_s, 10.0);
+      EXPECT_LT(r.exit_s, testing::scaled(10.0));  // 10 s in Release, scaled under a sanitizer
       ASSERT_GE(r.events.size(), 12u);
       for (std::size_t i = 0; i < r.events.size(); ++i) EXPECT_EQ(r.events[i]["frame"], i);
       const auto s = nlohmann::json::parse(testing::slurp(stats));
@@ -112,26 +112,29 @@ fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double g
 // A live source that stalls (fakenect on a dump with a 120 s gap after frame 20, watchdog 20 s):
 // SIGTERM while the stream is stalled ends the run with 130 (not the stall's 5) and valid JSON
 // lines, well before the watchdog would fire: the runner interrupts the source, which wakes the
-// reader blocked in it (FrameSource::interrupt, docs/HARDENING.md).
+// reader blocked in it (FrameSource::interrupt, docs/HARDENING.md). Under a sanitizer the gap, the
+// wait and the exit bound are time_scale() times longer, the watchdog too up to the CLI's 60 s
+// maximum; "0 stall(s)" checks that the signal still came before the watchdog.
 TEST(Faults, SignalWhileLiveStreamIsStalled) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   if (!fs::exists("/usr/lib/x86_64-linux-gnu/fakenect")) GTEST_SKIP() << "fakenect not installed";
   TempDir t;
-  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, 120.0);
+  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(120.0));
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
-  Child c(UNSTACK_EXE, args_of("live --timeout 20 --on-stall error"), out, err,
+  Child c(UNSTACK_EXE, args_of("live --timeout " + std::to_string(std::min(testing::scaled_s(20), 60)) + " --on-stall error"), out, err,
           {"FAKENECT_PATH=" + dump.string(), "LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/fakenect"});
   // Frames 1-20 arrive within about a second (a loaded machine drops some: every frame is output
   // or counted as dropped); then nothing comes for 60 s.
   ASSERT_TRUE(c.wait_until([&] { return testing::count_lines(out) >= 1; }, 90)) << testing::slurp(err);
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // inside the gap, before the watchdog
+  // Inside the gap, before the watchdog.
+  std::this_thread::sleep_for(std::chrono::duration<double>(testing::scaled(2.0)));
   const auto t0 = std::chrono::steady_clock::now();
   c.signal(SIGTERM);
   const int code = c.wait(45);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string e = testing::slurp(err);
   EXPECT_EQ(code, 130) << e;
-  EXPECT_LT(s, 10.0) << e;  // the 20 s watchdog did not have to fire
+  EXPECT_LT(s, testing::scaled(10.0)) << e;  // the 20 s watchdog did not have to fire
   const auto events = valid_json_lines(out);
   EXPECT_GE(events.size(), 1u);
   EXPECT_LE(events.size(), 20u);

@@ -27,11 +27,12 @@ struct Run {
   double seconds = 0;
 };
 
-/// Runs a shell command line with a hard time limit, stdout and stderr captured apart.
+/// Runs a shell command line with a hard time limit (`timeout_s` times time_scale()), stdout and
+/// stderr captured apart.
 Run run(const std::string& cmdline, const TempDir& tmp, int timeout_s = 60) {
   const fs::path err = tmp / "stderr.txt";
-  const std::string cmd =
-      "timeout -s KILL " + std::to_string(timeout_s) + " " + cmdline + " 2>" + err.string();
+  const std::string cmd = "timeout -s KILL " + std::to_string(testing::scaled_s(timeout_s)) + " " +
+                          cmdline + " 2>" + err.string();
   Run r;
   const auto t0 = std::chrono::steady_clock::now();
   FILE* pipe = popen(cmd.c_str(), "r");
@@ -81,6 +82,28 @@ fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double g
   return dst;
 }
 
+/// `src` played time_scale() times slower: a copy (symlinks) whose host times are stretched by that
+/// factor from the first one; `src` itself when the scale is 1. fakenect paces by the host times,
+/// so a sanitizer build (that much slower) sees frames at the rate a Release build sees them.
+fs::path slowed_dump(const fs::path& src, const fs::path& dst) {
+  if (testing::time_scale() == 1.0) return src;
+  fs::create_directories(dst);
+  std::ifstream in(src / "INDEX.txt");
+  std::ofstream out(dst / "INDEX.txt");
+  std::string name;
+  double t0 = -1;
+  while (std::getline(in, name)) {
+    auto e = parse_dump_name(name);
+    if (!e) continue;
+    if (t0 < 0) t0 = e->host_time;
+    const std::string renamed =
+        dump_name(e->type, t0 + testing::scaled(e->host_time - t0), e->device_time);
+    fs::create_symlink(src / name, dst / renamed);
+    out << renamed << "\n";
+  }
+  return dst;
+}
+
 std::string under_fakenect(const fs::path& dump, const std::string& args) {
   return std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + args;
 }
@@ -115,7 +138,7 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
   const auto dump = testing::real_data("openiss-desk");
   // The driver alone: registration only, so a busy machine drops as little as possible.
   const auto r = run(
-      under_fakenect(dump, "--stages depth --timeout 0.5 --stats " + (t / "s.json").string()), t);
+      under_fakenect(dump, "--stages depth --timeout " + testing::scaled_arg(0.5) + " --stats " + (t / "s.json").string()), t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   FakenectRecording rec(dump);
   std::map<std::uint32_t, std::size_t> by_device_time;
@@ -142,8 +165,9 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
     EXPECT_DOUBLE_EQ(events[i]["valid_depth"].get<double>(), expected) << i;
   }
   EXPECT_NE(r.err.find("end of stream: end of the fakenect recording"), std::string::npos) << r.err;
-  // The recording lasts 1.6 s; start-up and exit add a few seconds at most.
-  EXPECT_LT(r.seconds, 15.0);
+  // The recording lasts 1.6 s; start-up and exit add a few seconds at most (a sanitizer build's
+  // start-up and exit are time_scale() times slower).
+  EXPECT_LT(r.seconds, testing::scaled(15.0));
   EXPECT_EQ(stats["frames"], events.size());
   EXPECT_EQ(stats["stalls"], 0);  // the event loop reports the end: no watchdog wait
   EXPECT_EQ(stats["latency_ms"]["count"], events.size());
@@ -166,32 +190,32 @@ TEST(Live, FramesLimitStopsEarly) {
 }
 
 // A Kinect that stops sending (here: a 3 s gap in the recording) is caught by the watchdog within
-// --timeout: a device error, exit 5, after every event so far was written.
+// --timeout: a device error, exit 5, after every event so far was written. Under a sanitizer the
+// gap, the watchdog and the bound are time_scale() times longer (the same order of events).
 TEST(Live, StallIsADeviceErrorWithinTheTimeout) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, 3.0);
+  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(3.0));
+  const std::string watchdog = "--timeout " + testing::scaled_arg(0.4);
+  const std::string stalled =
+      "Kinect #0 stalled: no depth frame for " + std::to_string(testing::scaled_ms(0.4)) + " ms";
   auto r = run(
-      under_fakenect(dump, "--on-stall error --timeout 0.4 --stats " + (t / "s.json").string()), t);
+      under_fakenect(dump, "--on-stall error " + watchdog + " --stats " + (t / "s.json").string()), t);
   EXPECT_EQ(r.exit_code, 5) << r.err;
   const auto events = json_lines(r.out);
-  EXPECT_NE(r.err.find("unstack: error: Kinect #0 stalled: no depth frame for 400 ms\n"),
-            std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("unstack: error: " + stalled + "\n"), std::string::npos) << r.err;
   // Frame 20 is due 3 s after frame 19: the run must end well before that gap is over.
-  EXPECT_LT(r.seconds, 0.6 + 3.0 + 2.0) << r.err;
+  EXPECT_LT(r.seconds, testing::scaled(0.6 + 3.0 + 2.0)) << r.err;
   std::ifstream in(t / "s.json");
   const auto stats = nlohmann::json::parse(in);
   EXPECT_EQ(stats["frames"], events.size());
   EXPECT_EQ(events.size() + stats["dropped"].get<std::size_t>(), 20u);  // the 20 before the gap
   EXPECT_EQ(stats["stalls"], 1);
   // With --on-stall end the same stall ends the stream cleanly.
-  r = run(under_fakenect(dump, "--on-stall end --timeout 0.4 --no-events"), t);
+  r = run(under_fakenect(dump, "--on-stall end " + watchdog + " --no-events"), t);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("end of stream: Kinect #0 stalled: no depth frame for 400 ms"),
-            std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("end of stream: " + stalled), std::string::npos) << r.err;
 }
 
 // --trace writes Chrome trace events: one named track per stage, the frame number in args.
@@ -199,9 +223,12 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  // The whole product pipeline, with a target, so that every stage has a track.
-  const auto r = run(under_fakenect(testing::real_data("openiss-desk"),
-                                    "--timeout 0.3 --no-events --scene-jobs inline --target px:320,240 "
+  // The whole product pipeline, with a target, so that every stage has a track. Under a
+  // sanitizer the recording is played time_scale() times slower: live mode drops what it cannot
+  // keep up with, and at the recorded rate a sanitizer build kept too few frames for the scene to
+  // settle into a plan (replans 0, under ASan).
+  const auto r = run(under_fakenect(slowed_dump(testing::real_data("openiss-desk"), t / "slow"),
+                                    "--timeout " + testing::scaled_arg(0.3) + " --no-events --scene-jobs inline --target px:320,240 "
                                     "--trace " +
                                         (t / "trace.json").string() + " --stats " +
                                         (t / "s.json").string()),

@@ -21,8 +21,10 @@ namespace {
 namespace fs = std::filesystem;
 using testing::TempDir;
 
+/// Runs `cmd` with a hard time limit of `timeout_s` times time_scale().
 int sh(const std::string& cmd, int timeout_s) {
-  const int status = std::system(("timeout -s KILL " + std::to_string(timeout_s) + " " + cmd).c_str());
+  const int status =
+      std::system(("timeout -s KILL " + std::to_string(testing::scaled_s(timeout_s)) + " " + cmd).c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -82,7 +84,7 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
                600),
             0);
   ASSERT_EQ(sh(std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + spec +
-                   " --no-events --timeout 1 --events " + (t / "live.jsonl").string() + " --stats " +
+                   " --no-events --timeout " + testing::scaled_arg(1) + " --events " + (t / "live.jsonl").string() + " --stats " +
                    (t / "live.json").string() + " >/dev/null 2>" + (t / "live.err").string(),
                600),
             0);

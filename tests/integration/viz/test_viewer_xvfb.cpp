@@ -45,10 +45,11 @@ bool have(const std::string& program) {
   return st == 0;
 }
 
-// Polls `ok` every 200 ms until it holds or `timeout` passes.
+// Polls `ok` every 200 ms until it holds or `timeout` (times time_scale()) passes.
 template <class F>
 bool wait_for(F ok, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
+  const auto end = std::chrono::steady_clock::now() +
+                   std::chrono::duration<double>(testing::scaled(static_cast<double>(timeout.count())));
   while (std::chrono::steady_clock::now() < end) {
     if (ok()) return true;
     std::this_thread::sleep_for(200ms);
@@ -172,7 +173,7 @@ TEST(ViewerXvfb, ShowsTargetAndStepsFollowsAClickSnapshotsAndQuits) {
 
   testing::TempDir dir;
   const auto rc_file = dir / "rc";
-  const std::string cmd = "( DISPLAY=" + disp + " timeout 180 " + UNSTACK_EXE +
+  const std::string cmd = "( DISPLAY=" + disp + " timeout " + std::to_string(testing::scaled_s(180)) + " " + UNSTACK_EXE +
                           " replay synth:19:stack --view --paused --snapshots " + dir.path().string() +
                           " > " + (dir / "log").string() + " 2>&1; echo $? > " + rc_file.string() +
                           " ) &";

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "test_support.hpp"
 #include "unstack/pipeline/background_stage.hpp"
 #include "unstack/pipeline/runner.hpp"
 
@@ -39,14 +40,15 @@ class Frames final : public FrameSource {
   std::size_t n_, i_ = 0;
 };
 
-// A gate the test opens; waits are bounded (a stuck test fails instead of hanging).
+// A gate the test opens; waits are bounded (a stuck test fails instead of hanging): 10 s times
+// time_scale().
 struct Gate {
   std::mutex m;
   std::condition_variable cv;
   bool open = false;
   bool wait() {
     std::unique_lock lock(m);
-    return cv.wait_for(lock, 10s, [&] { return open; });
+    return cv.wait_for(lock, std::chrono::duration<double>(testing::scaled(10.0)), [&] { return open; });
   }
   void release() {
     std::lock_guard lock(m);

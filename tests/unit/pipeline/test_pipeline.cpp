@@ -9,6 +9,7 @@
 #include <random>
 #include <thread>
 
+#include "test_support.hpp"
 #include "unstack/pipeline/depth_stage.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/runner.hpp"
@@ -121,12 +122,13 @@ struct Fails {
 };
 
 /// Runs `f` on another thread and fails (then aborts, so the test binary cannot hang) when it
-/// does not return within `limit`.
+/// does not return within `limit` (times time_scale()).
 template <class F>
 RunResult run_bounded(F f, std::chrono::seconds limit = 60s) {
   auto fut = std::async(std::launch::async, std::move(f));
-  if (fut.wait_for(limit) != std::future_status::ready) {
-    ADD_FAILURE() << "runner did not return within " << limit.count() << " s";
+  const double limit_s = testing::scaled(static_cast<double>(limit.count()));
+  if (fut.wait_for(std::chrono::duration<double>(limit_s)) != std::future_status::ready) {
+    ADD_FAILURE() << "runner did not return within " << limit_s << " s";
     std::abort();
   }
   return fut.get();
