@@ -296,23 +296,24 @@ TEST_F(StreamFaults, SuddenTotalChange) {
 
 // Paced replay of a recording with a 120 s gap (the real openiss-desk dump, frames 21 on moved 120 s
 // later): SIGTERM inside the gap ends the run at once, with exit 130 and valid JSON lines, instead
-// of when the next frame falls due.
+// of when the next frame falls due. Under a sanitizer the gap, the wait and the bound are
+// time_scale() times longer.
 TEST(Faults, SignalDuringAGapInPacedReplay) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, 120.0);
+  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(120.0));
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
   Child c(UNSTACK_EXE, args_of("replay " + dump.string() + " --rate recorded --frames"), out, err);
   // The first 20 frames take under a second of recorded time; a loaded machine may take longer.
   ASSERT_TRUE(c.wait_until([&] { return testing::count_lines(out) >= 20; }, 120)) << testing::slurp(err);
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // inside the gap
+  std::this_thread::sleep_for(std::chrono::duration<double>(testing::scaled(2.0)));  // in the gap
   const auto t0 = std::chrono::steady_clock::now();
   c.signal(SIGTERM);
   const int code = c.wait(60);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string e = testing::slurp(err);
   EXPECT_EQ(code, 130) << e;
-  EXPECT_LT(s, 10.0) << e;  // not the 118 s left of the gap
+  EXPECT_LT(s, testing::scaled(10.0)) << e;  // not the rest of the gap
   const auto events = valid_json_lines(out);
   EXPECT_EQ(events.size(), 20u);
   EXPECT_NE(e.find("interrupted"), std::string::npos) << e;
