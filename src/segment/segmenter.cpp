@@ -60,6 +60,9 @@ struct PatchStats {
 struct Edge {
   std::size_t pairs = 0;       ///< neighbouring pixel pairs across the boundary
   std::size_t continuous = 0;  ///< of which depth-continuous
+  /// Sum over the pairs of p(lower patch id) - p(higher patch id): its mean projected on the
+  /// patches' normal is the height of a step between two parallel surfaces.
+  float across[3] = {0, 0, 0};
 };
 
 std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
@@ -202,6 +205,87 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
       const float dz = P[i].z - 0.4f;
       const float sigma = 0.0012f + 0.0019f * dz * dz;
       on_plane[i] = std::abs(dist) < dist0 + 2.0f * sigma && dot > cos_max ? 1 : 0;
+    }
+  }
+
+  // 1b. Flat objects lying on the plane (a plate, a book, a tray's floor seen from above) have the
+  //     plane's normal and are within its distance tolerance: pieces of the plane raised above
+  //     the pixels around them by a step are not plane. Candidates are plane pixels higher than
+  //     raised_height + sigma_z; a connected piece of them is cut out when its border stands
+  //     above the plane pixels next to it (across up to kRaisedGap pixels of rim) by more than
+  //     step_height + sigma_z on average. A gently tilted or bent table rises without a step.
+  if (plane && c.raised_height > 0) {
+    const auto pnx = static_cast<float>(plane->normal.x());
+    const auto pny = static_cast<float>(plane->normal.y());
+    const auto pnz = static_cast<float>(plane->normal.z());
+    const auto off = static_cast<float>(plane->offset);
+    auto height = [&](std::size_t i) { return pnx * P[i].x + pny * P[i].y + pnz * P[i].z + off; };
+    auto sigma = [&](std::size_t i) {
+      const float dz = P[i].z - 0.4f;
+      return 0.0012f + 0.0019f * dz * dz;
+    };
+    const auto h0 = static_cast<float>(c.raised_height);
+    const auto st = static_cast<float>(c.step_height);
+    // 0 = not a candidate, 1 = candidate not yet visited, 2+ = visited.
+    std::vector<std::uint8_t> cand(n, 0);
+    std::size_t ncand = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (on_plane[i] && height(i) > h0 + sigma(i)) {
+        cand[i] = 1;
+        ++ncand;
+      }
+    }
+    if (ncand > 0) {
+      constexpr int kRaisedGap = 6;
+      std::vector<std::uint32_t> comp;
+      for (std::size_t s0 = 0; s0 < n; ++s0) {
+        if (cand[s0] != 1) continue;
+        comp.clear();
+        comp.push_back(static_cast<std::uint32_t>(s0));
+        cand[s0] = 2;
+        for (std::size_t q = 0; q < comp.size(); ++q) {
+          const std::size_t i = comp[q];
+          const int x = static_cast<int>(i % static_cast<std::size_t>(w)), y = static_cast<int>(i / static_cast<std::size_t>(w));
+          auto visit = [&](std::size_t j) {
+            if (cand[j] == 1 && depth_ok(P[i], P[j])) {
+              cand[j] = 2;
+              comp.push_back(static_cast<std::uint32_t>(j));
+            }
+          };
+          if (x > 0) visit(i - 1);
+          if (x + 1 < w) visit(i + 1);
+          if (y > 0) visit(i - static_cast<std::size_t>(w));
+          if (y + 1 < h) visit(i + static_cast<std::size_t>(w));
+        }
+        if (comp.size() < c.min_patch_pixels) continue;
+        double sum_step = 0, sum_h = 0, sum_sigma = 0;
+        std::size_t pairs = 0;
+        for (const std::uint32_t i : comp) {
+          const int x = static_cast<int>(i % static_cast<std::size_t>(w)), y = static_cast<int>(i / static_cast<std::size_t>(w));
+          const float hi = height(i);
+          sum_h += hi;
+          sum_sigma += sigma(i);
+          const int dx[4] = {-1, 1, 0, 0}, dy[4] = {0, 0, -1, 1};
+          for (int k = 0; k < 4; ++k) {
+            for (int r = 1; r <= kRaisedGap; ++r) {
+              const int xx = x + dx[k] * r, yy = y + dy[k] * r;
+              if (xx < 0 || yy < 0 || xx >= w || yy >= h) break;
+              const std::size_t j = at(xx, yy);
+              if (cand[j] != 0) break;  // the same piece (or another raised one)
+              if (!on_plane[j]) continue;  // a rim or a hole between them
+              sum_step += hi - height(j);
+              ++pairs;
+              break;
+            }
+          }
+        }
+        const double m_sigma = sum_sigma / static_cast<double>(comp.size());
+        const double raised =
+            pairs >= 10 ? sum_step / static_cast<double>(pairs) : sum_h / static_cast<double>(comp.size());
+        if (raised > st + m_sigma) {
+          for (const std::uint32_t i : comp) on_plane[i] = 0;
+        }
+      }
     }
   }
 
@@ -380,6 +464,10 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
           if (patch[j] == patch[i]) return;
           Edge& e = edges[edge_key(patch[i], patch[j])];
           ++e.pairs;
+          const float sgn = patch[i] < patch[j] ? 1.0f : -1.0f;
+          e.across[0] += sgn * (P[i].x - P[j].x);
+          e.across[1] += sgn * (P[i].y - P[j].y);
+          e.across[2] += sgn * (P[i].z - P[j].z);
           const double z = std::min(P[i].z, P[j].z);
           if (std::abs(P[i].z - P[j].z) < k * (c.depth_abs + c.depth_rel * z * z)) ++e.continuous;
           return;
@@ -427,10 +515,26 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     const bool flat = na.dot(nb) > cos_flat;
     // A concave fold separates objects only when one side is planar (a box face, a table, a
     // book); a concavity between two curved patches is the inside of one object (a bowl, a mug).
-    const bool is_concave = !flat && convexity < -concave_tol && (planar[a] || planar[b]);
+    // The same criterion on the boundary itself: the mean offset between the pixels on either
+    // side (a few millimetres across the fold) instead of the centroids, which for large or
+    // irregular patches can lie anywhere. Concave by either is concave.
+    const Eigen::Vector3d across(e.across[0], e.across[1], e.across[2]);
+    const double an = across.norm();
+    const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
+    bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
+                      (planar[a] || planar[b]);
+    // Two parallel planar patches offset along their normal meet at a step (a book lying on a
+    // box, a box on a wider box, a lower box beside a higher one): the step between them is the
+    // boundary of two objects, like a concave fold.
+    if (flat && planar[a] && planar[b] && e.pairs > 0) {
+      const Eigen::Vector3d nm = (na + nb).normalized();
+      const double step = std::abs(nm.dot(across)) / static_cast<double>(e.pairs);
+      const double z = std::min(sa.centroid().z(), sb.centroid().z());
+      if (step > c.step_height + kinect_sigma_z(z)) is_concave = true;
+    }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;
-    if (tiny || flat || !is_concave) {
+    if (tiny || !is_concave) {
       // Tiny patches (crease bands, noise) attach first, then strong contacts.
       const double strength = (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous);
       merges.push_back({a, b, strength});
@@ -1009,7 +1113,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
     max_label = std::max(max_label, prev[i]);
   }
   const std::size_t ids = std::min<std::size_t>(65536, std::size_t{max_label} + nc + 2);
-  std::vector<std::size_t> total(nc, 0), unchanged(nc, 0);
+  std::vector<std::size_t> total(nc, 0), unchanged(nc, 0), unchanged_labelled(nc, 0);
   std::unordered_map<std::uint32_t, std::size_t> overlap;  // crop id << 16 | previous id
   std::unordered_map<std::uint32_t, std::size_t> inter;    // the same over all pixels
   std::vector<std::size_t> prev_area(ids, 0);             // previous pixels in the crop
@@ -1025,7 +1129,10 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
       if (prev[i]) ++inter[(std::uint32_t{l} << 16) | prev[i]];
       if (ch[i]) continue;
       ++unchanged[l];
-      if (prev[i]) ++overlap[(std::uint32_t{l} << 16) | prev[i]];
+      if (prev[i]) {
+        ++unchanged_labelled[l];
+        ++overlap[(std::uint32_t{l} << 16) | prev[i]];
+      }
     }
   }
   std::vector<std::uint16_t> best(nc, 0);
@@ -1075,7 +1182,9 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
     // in the frame but cut by the window).
     const double share_unchanged =
         total[l] ? static_cast<double>(unchanged[l]) / static_cast<double>(total[l]) : 0.0;
-    const bool dominated = p != 0 && 2 * best_count[l] >= unchanged[l];
+    // Dominated: the previous region covers at least half of the unchanged pixels that had a
+    // previous label (pixels unlabelled before, a shadow or a dropped border, say nothing).
+    const bool dominated = p != 0 && 2 * best_count[l] >= unchanged_labelled[l];
     const bool crop_plane = r.kind == RegionKind::kPlane;
     const bool prev_plane = kind[p] == RegionKind::kPlane;
     bool keep = false;

@@ -59,10 +59,16 @@ struct SegmenterConfig {
   double crease_angle_deg = 25.0;
   int crease_baseline = 3;
   /// Patches merge into one object when the boundary between them is convex (LCCP criterion on
-  /// the patches' mean normals and the boundary's sides), or nearly flat (angle below this).
+  /// the patches' mean normals against their centroids and against the mean offset between the
+  /// pixels on either side of the boundary; concave by either is concave), or nearly flat (angle
+  /// below this) and not a step (step_height).
   double flat_angle_deg = 10.0;
   /// Tolerance of the convexity test: concavities shallower than this count as convex, degrees.
   double concave_tolerance_deg = 8.0;
+  /// Two planar patches within flat_angle_deg of each other whose boundary steps along their
+  /// normal by more than step_height + sigma_z (metres, mean over the boundary's pixel pairs)
+  /// are parallel surfaces at different heights: separated like a concave fold.
+  double step_height = 0.006;
   /// A patch is planar when its plane-fit RMS is below planar_rms + 1.5 sigma_z (metres). Only
   /// a concave boundary with a planar side separates two objects.
   double planar_rms = 0.003;
@@ -77,6 +83,11 @@ struct SegmenterConfig {
   /// within plane_angle_deg of it belong to it before any patch is grown.
   double plane_distance = 0.008;
   double plane_angle_deg = 20.0;
+  /// Pixels of the dominant plane higher above it than raised_height + sigma_z (metres) form
+  /// candidate pieces; a piece whose border steps up from the plane pixels next to it by more
+  /// than step_height + sigma_z is an object lying flat on the plane (a plate, a book), not
+  /// plane. 0 disables the test.
+  double raised_height = 0.004;
   /// An object region whose boundary touches one larger object region for at least this share
   /// (depth jumps and holes included), and lies behind it along at least half of that shared
   /// boundary, is merged into it (the inside of a bowl seen over its near rim).

@@ -1,0 +1,72 @@
+// Stacked and touching objects of synthetic scenes (train split, exact ground truth from the
+// generator) are separate regions: a plate lying on a box (synth:15 and synth:31, the plate's top
+// parallel to the box's, 1.2-2 cm above it) and two boxes side by side (synth:10, their tops at
+// different heights). Before the step rule (parallel planar patches offset along their normal
+// are an object boundary) and the boundary-local convexity test, each pair was one region (best
+// IoU 0.19 / 0.12 for the plates, 0.44 / 0.54 for the boxes).
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "unstack/segment/segmentation.hpp"
+#include "unstack/synth/recording.hpp"
+
+namespace unstack {
+namespace {
+
+struct Best {
+  std::uint16_t region = 0;
+  double iou = 0;
+};
+
+/// The best-IoU region of ground-truth object `id` (labels are object ids).
+Best best_region(const LabelImage& labels, const LabelImage& gt, std::uint16_t id) {
+  std::map<std::uint16_t, std::size_t> inter, area;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    const std::uint16_t l = labels.data()[i];
+    if (l) ++area[l];
+    if (gt.data()[i] != id) continue;
+    ++n;
+    if (l) ++inter[l];
+  }
+  Best b;
+  for (const auto& [l, k] : inter) {
+    const double iou = static_cast<double>(k) / static_cast<double>(area[l] + n - k);
+    if (iou > b.iou) b = {l, iou};
+  }
+  return b;
+}
+
+struct Pair {
+  std::uint64_t seed;
+  int lower, upper;  ///< object ids
+  bool stacked;      ///< upper rests on lower (else both stand on the table)
+};
+
+TEST(SegmenterSynth, StackedAndTouchingObjectsAreSeparateRegions) {
+  for (const Pair& p : {Pair{15, 4, 5, true}, Pair{31, 4, 5, true}, Pair{10, 11, 12, false}}) {
+    const synth::SynthRecording rec(synth::SynthSpec{p.seed, synth::SceneKind::kMixed, 1});
+    // The scene is what the test assumes: the recorded support of the pair.
+    const synth::Scene scene = rec.sequence().at(0);
+    bool rests = false;
+    for (const synth::SupportLink& l : scene.active_links()) {
+      rests |= l.supported == p.upper && l.supporter == p.lower && l.type == synth::SupportType::kBelow;
+    }
+    ASSERT_EQ(rests, p.stacked) << "synth:" << p.seed;
+    const Segmenter seg(rec.info().calibration);
+    const Segmentation s = seg.segment(rec.frame(0));
+    const LabelImage gt = rec.render(0).labels;
+    const Best a = best_region(s.labels, gt, static_cast<std::uint16_t>(p.lower));
+    const Best b = best_region(s.labels, gt, static_cast<std::uint16_t>(p.upper));
+    std::printf("synth:%llu objects %d / %d: best IoU %.3f / %.3f, regions %u / %u\n",
+                static_cast<unsigned long long>(p.seed), p.lower, p.upper, a.iou, b.iou, a.region,
+                b.region);
+    EXPECT_GE(a.iou, 0.8) << "synth:" << p.seed << " object " << p.lower;
+    EXPECT_GE(b.iou, 0.8) << "synth:" << p.seed << " object " << p.upper;
+    EXPECT_NE(a.region, b.region) << "synth:" << p.seed;
+  }
+}
+
+}  // namespace
+}  // namespace unstack
