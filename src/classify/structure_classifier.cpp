@@ -269,4 +269,9 @@ StructureClassifier StructureClassifier::load(const std::filesystem::path& path)
 
 std::filesystem::path default_structure_model() { return default_models_dir() / "structure.yml"; }
 
+std::filesystem::path model_in(const std::filesystem::path& models_dir,
+                               const std::filesystem::path& default_model) {
+  return models_dir.empty() ? default_model : models_dir / default_model.filename();
+}
+
 }  // namespace unstack::classify

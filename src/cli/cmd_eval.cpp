@@ -269,17 +269,20 @@ double share(std::size_t part, std::size_t whole) {
   return whole ? static_cast<double>(part) / static_cast<double>(whole) : 0.0;
 }
 
-/// Structure-class accuracy of a cell's regions under `classifier`; NaN when it has none.
-double structure_accuracy(const Cell& c, const EvalModels& models) {
-  if (!models.structure || c.structure.size() == 0) return std::nan("");
-  return classify::evaluate(*models.structure, c.structure).accuracy();
+/// The structure classifier's confusion matrix on a cell's regions; none without a structure
+/// model or regions.
+std::optional<classify::ConfusionMatrix> structure_confusion(const Cell& c, const EvalModels& models) {
+  if (!models.structure || c.structure.size() == 0) return std::nullopt;
+  return classify::evaluate(*models.structure, c.structure);
 }
 
+/// One row of the table; the structure column is NaN without a structure matrix.
 void print_cell(const std::string& dataset, const std::string& regions, const Cell& c,
-                const EvalModels& models) {
+                const std::optional<classify::ConfusionMatrix>& structure) {
   std::printf("%-12s %-13s %7.1f %7zu %7.1f %7.1f %7zu %8.1f %9.1f %8zu %8.1f %8.1f %8.2f %8.1f "
               "%9.1f\n",
-              dataset.c_str(), regions.c_str(), 100 * structure_accuracy(c, models),
+              dataset.c_str(), regions.c_str(),
+              structure ? 100 * structure->accuracy() : std::nan(""),
               c.support_objects, 100 * share(c.supporter_right, c.support_objects),
               100 * share(c.supporter_type_right, c.support_objects), c.pairs(),
               100 * c.accuracy(), 100 * c.balanced(), c.targets, 100 * share(c.exact, c.targets),
@@ -289,10 +292,11 @@ void print_cell(const std::string& dataset, const std::string& regions, const Ce
               c.plans ? static_cast<double>(c.calls_all_pairs) / static_cast<double>(c.plans) : 0);
 }
 
-nlohmann::ordered_json cell_json(const Cell& c, const EvalModels* models = nullptr) {
+nlohmann::ordered_json cell_json(const Cell& c,
+                                 const std::optional<classify::ConfusionMatrix>& structure = {}) {
   nlohmann::ordered_json j;
-  if (models != nullptr && models->structure && c.structure.size() > 0) {
-    const classify::ConfusionMatrix m = classify::evaluate(*models->structure, c.structure);
+  if (structure) {
+    const classify::ConfusionMatrix& m = *structure;
     j["structure_regions"] = m.total();
     j["structure_accuracy"] = m.accuracy();
     std::vector<std::vector<std::size_t>> rows;
@@ -438,15 +442,12 @@ int run_eval(const EvalCliOptions& o) {
   install_interrupt_handlers();
   EvalModels models;
   models.name = o.classifier;
-  const auto model_path = [&](const fs::path& fallback) {
-    return o.models.empty() ? fallback : fs::path(o.models) / fallback.filename();
-  };
   if (o.classifier == "learned" || o.classifier == "fused") {
-    models.support = classify::LearnedSupportModel::load(model_path(classify::default_support_model()));
+    models.support = classify::LearnedSupportModel::load(classify::model_in(o.models, classify::default_support_model()));
   }
   if (o.classifier != "truth" && !o.scaling) {
     models.structure =
-        classify::StructureClassifier::load(model_path(classify::default_structure_model()));
+        classify::StructureClassifier::load(classify::model_in(o.models, classify::default_structure_model()));
   }
   if (o.scaling) return run_scaling(o, models);
   std::map<std::string, Cell> cells;  // "dataset|regions"
@@ -541,8 +542,9 @@ int run_eval(const EvalCliOptions& o) {
   j["overlap"] = o.overlap;
   for (const auto& [key, c] : cells) {
     const auto bar = key.find('|');
-    print_cell(key.substr(0, bar), key.substr(bar + 1), c, models);
-    j["results"][key] = cell_json(c, &models);
+    const auto structure = structure_confusion(c, models);
+    print_cell(key.substr(0, bar), key.substr(bar + 1), c, structure);
+    j["results"][key] = cell_json(c, structure);
   }
   if (!o.json.empty()) write_json_file(o.json, j);
   return 0;

@@ -164,16 +164,13 @@ int run_plan(const PlanCliOptions& o) {
   }
   // The models the pipeline uses: structure classes for segmented regions, the support network
   // for the learned and fused classifiers.
-  const auto model_path = [&](const fs::path& fallback) {
-    return o.models.empty() ? fallback : fs::path(o.models) / fallback.filename();
-  };
   std::optional<classify::StructureClassifier> structure;
   std::optional<classify::LearnedSupportModel> network;
   if (o.classifier != "truth") {
-    structure = classify::StructureClassifier::load(model_path(classify::default_structure_model()));
+    structure = classify::StructureClassifier::load(classify::model_in(o.models, classify::default_structure_model()));
   }
   if (o.classifier == "learned" || o.classifier == "fused") {
-    network = classify::LearnedSupportModel::load(model_path(classify::default_support_model()));
+    network = classify::LearnedSupportModel::load(classify::model_in(o.models, classify::default_support_model()));
   }
   fs::create_directories(o.out);
   SegmenterConfig config;

@@ -98,12 +98,10 @@ PairCacheStats PlanStage::cache_stats() const noexcept { return state_->cache; }
 
 PlanStage::PlanStage(PlanStageConfig config)
     : config_(std::move(config)), state_(std::make_shared<State>()) {
-  const auto model_path = [&](const std::filesystem::path& fallback) {
-    return config_.models_dir.empty() ? fallback : config_.models_dir / fallback.filename();
-  };
   if (config_.model != SupportModelKind::kGeometric) {
     learned_ = std::make_shared<const classify::LearnedSupportModel>(
-        classify::LearnedSupportModel::load(model_path(classify::default_support_model())));
+        classify::LearnedSupportModel::load(
+            classify::model_in(config_.models_dir, classify::default_support_model())));
   }
 }
 

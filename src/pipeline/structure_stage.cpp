@@ -8,9 +8,8 @@
 namespace unstack::pipeline {
 
 StructureStage::StructureStage(const std::filesystem::path& models_dir) {
-  const auto fallback = classify::default_structure_model();
   classifier_ = std::make_shared<const classify::StructureClassifier>(classify::StructureClassifier::load(
-      models_dir.empty() ? fallback : models_dir / fallback.filename()));
+      classify::model_in(models_dir, classify::default_structure_model())));
 }
 
 void StructureStage::process(FrameContext& ctx) {

@@ -87,5 +87,9 @@ class StructureClassifier {
 /// The default model's path: $UNSTACK_MODELS/structure.yml when that variable is set, else
 /// config/models/structure.yml of the source tree this binary was built from.
 [[nodiscard]] std::filesystem::path default_structure_model();
+/// The model file of `default_model`'s name in `models_dir`, or `default_model` itself when
+/// `models_dir` is empty: how `--models DIR` and the pipeline's models folder pick a model.
+[[nodiscard]] std::filesystem::path model_in(const std::filesystem::path& models_dir,
+                                             const std::filesystem::path& default_model);
 
 }  // namespace unstack::classify
