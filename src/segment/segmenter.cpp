@@ -146,7 +146,7 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
 }
 
 namespace {
-Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
+Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
                           std::size_t frame_valid_pixels);
 }  // namespace
 
@@ -158,15 +158,15 @@ Segmentation Segmenter::segment(const Frame& frame) const {
   return segment(d, frame.rgb() ? *frame.rgb() : RgbImage{});
 }
 
-Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& /*rgb*/) const {
-  return segment_core(config_, d, 0);
+Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& rgb) const {
+  return segment_core(config_, d, rgb, 0);
 }
 
 namespace {
 
 /// The segmentation of one depth stage result. `frame_valid_pixels` (when nonzero) is the valid
 /// pixel count of the whole frame when `d` is a crop of it, for the plane_share test.
-Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
+Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
                           std::size_t frame_valid_pixels) {
   const int w = d.cloud.width(), h = d.cloud.height();
   const std::size_t n = d.cloud.size();
@@ -415,9 +415,42 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     for (std::size_t i = 0; i < n; ++i) {
       if (patch[i] != kNone && stats[patch[i]].pixels < c.min_patch_pixels) patch[i] = kNone;
     }
+    // Chromaticity (r, g over r + g + b, 0..255) of the RGB guide, where bright enough to be
+    // stable: growth does not cross a colour edge between two such pixels (an orange plate on a
+    // blue box, whose 1.5 cm rim the depth alone does not separate from the box at 1 m).
+    std::vector<std::uint16_t> chroma;
+    const bool use_colour = c.growth_chroma > 0 && !rgb.empty() && rgb.width() == w && rgb.height() == h;
+    constexpr std::uint16_t kDark = 0xffff, kUnknown = 0xfffe;
+    // Computed when first needed: growth visits a small share of the frame.
+    if (use_colour) chroma.assign(n, kUnknown);
+    const Rgb8* C = use_colour ? rgb.data() : nullptr;
+    const int dark = 3 * c.growth_chroma_min_level;
+    auto chroma_of = [&](std::size_t i) {
+      if (chroma[i] == kUnknown) {
+        const int sum = C[i].r + C[i].g + C[i].b;
+        if (sum < dark) {
+          chroma[i] = kDark;
+        } else {
+          const float k = 255.0f / static_cast<float>(sum);
+          const int r = static_cast<int>(static_cast<float>(C[i].r) * k);
+          const int g = static_cast<int>(static_cast<float>(C[i].g) * k);
+          chroma[i] = static_cast<std::uint16_t>((std::min(r, 253) << 8) | g);
+        }
+      }
+      return chroma[i];
+    };
+    const int chroma_max = static_cast<int>(c.growth_chroma * 255.0);
+    // chroma[] of a claimed pixel too dark to have a colour becomes its claimer's, so dark
+    // pixels (print, shadow) do not bridge two colours.
+    auto same_colour = [&](std::size_t i, std::size_t j) {
+      if (!use_colour) return true;
+      const std::uint16_t a = chroma_of(i), b = chroma_of(j);
+      if (a == kDark || b == kDark) return true;
+      return std::abs((a >> 8) - (b >> 8)) + std::abs((a & 0xff) - (b & 0xff)) <= chroma_max;
+    };
     auto claimable = [&](std::size_t i, std::size_t j) {
       return patch[j] == kNone && P[j].valid() && on_plane[j] == on_plane[i] &&
-             depth_okf(P[i], P[j]);
+             depth_okf(P[i], P[j]) && same_colour(i, j);
     };
     std::vector<std::uint32_t> queue;
     queue.reserve(n / 4);
@@ -439,6 +472,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
       auto grow = [&](std::size_t j, int xx, int yy) {
         if (!claimable(i, j)) return;
         patch[j] = patch[i];
+        if (use_colour && chroma_of(j) == kDark) chroma[j] = chroma_of(i);
         queue.push_back(static_cast<std::uint32_t>(xx) | (static_cast<std::uint32_t>(yy) << 16));
       };
       if (x > 0) grow(i - 1, x - 1, y);
@@ -596,6 +630,17 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
     s.hi = s.hi.cwiseMax(stats[p].hi);
     if (patch_plane[p]) gplane[g] = 1;
   }
+  // Pixels per group as labelled: core pixels plus the noise pixels the growth gave it. A small
+  // object (a plate, a narrow cup) is mostly such pixels: its core patches alone can be below
+  // min_region_pixels although the object is not.
+  std::vector<std::size_t> glabelled(np, 0);
+  {
+    std::vector<std::size_t> plabelled(np, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (patch[i] != kNone) ++plabelled[patch[i]];
+    }
+    for (std::uint32_t p = 0; p < np; ++p) glabelled[groups.find(p)] += plabelled[p];
+  }
   struct Out {
     std::uint32_t group;
     bool plane;
@@ -632,8 +677,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d,
         if (normal.dot(mean) > 0) normal = -normal;
       }
     }
-    if (s.pixels < c.min_region_pixels && !is_plane) continue;
-    outs.push_back({g, is_plane, s.pixels, normal});
+    if (glabelled[g] < c.min_region_pixels && !is_plane) continue;
+    outs.push_back({g, is_plane, glabelled[g], normal});
   }
   std::sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) {
     if (a.plane != b.plane) return a.plane;
@@ -1098,7 +1143,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   }
   d.gravity = previous.gravity;
   d.gravity_source = previous.gravity_source;
-  const Segmentation sc = segment_core(c, d, frame_valid);
+  const Segmentation sc = segment_core(c, d, rgb_crop, frame_valid);
 
   // 2. Ids: a crop region takes the id of the previous region covering most of its unchanged
   //    pixels (over the whole crop), when enough of it is unchanged; else a fresh id.

@@ -103,6 +103,12 @@ struct SegmenterConfig {
   double interior_concavity = 0.1;
   double interior_margin = 0.01;
   double interior_inside = 0.8;
+  /// Noise pixels (in patches below min_patch_pixels) are given to a neighbouring patch by
+  /// growth over depth-continuous pixels that do not cross a colour edge: chromaticity
+  /// (r, g over r + g + b) differing by more than growth_chroma (L1), between pixels whose mean
+  /// level is at least growth_chroma_min_level (darker ones have no stable colour). 0 disables.
+  double growth_chroma = 0.3;
+  int growth_chroma_min_level = 40;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
   /// Incremental segmentation: the re-segmented window is the change's bounding box grown by

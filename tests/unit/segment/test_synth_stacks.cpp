@@ -70,3 +70,48 @@ TEST(SegmenterSynth, StackedAndTouchingObjectsAreSeparateRegions) {
 
 }  // namespace
 }  // namespace unstack
+
+namespace unstack {
+namespace {
+
+// A small stack on a box (synth:3:sequence, train split, frame 0, about 1.05 m away): an orange
+// plate 5.8 cm wide and 1.5 cm tall lying on a blue box, and a narrow dark "bowl" (2.8 cm wide,
+// 8.4 cm tall) standing on the plate. Both small objects break into patches below
+// min_patch_pixels (plate 358, bowl 605 pixels); before, the regions were sized by their core
+// patches alone (52 and 141 pixels: dropped, the plate then filled into the box) and the growth
+// of noise pixels carried the box's patch across the plate's rim, so box, plate and bowl were
+// one region (plate IoU 0.03, bowl 0.00). Now they are three regions.
+TEST(SegmenterSynth, PlateAndBowlStackedOnABoxAreThreeRegions) {
+  const synth::SynthRecording rec(synth::SynthSpec{3, synth::SceneKind::kSequence, 1});
+  const synth::Scene scene = rec.sequence().at(0);
+  auto rests_on = [&](int upper, int lower) {
+    for (const synth::SupportLink& l : scene.active_links()) {
+      if (l.supported == upper && l.supporter == lower && l.type == synth::SupportType::kBelow) {
+        return true;
+      }
+    }
+    return false;
+  };
+  ASSERT_EQ(scene.object(4).kind, synth::ObjectKind::kBox);
+  ASSERT_EQ(scene.object(5).kind, synth::ObjectKind::kPlate);
+  ASSERT_EQ(scene.object(6).kind, synth::ObjectKind::kBowl);
+  ASSERT_TRUE(rests_on(5, 4));
+  ASSERT_TRUE(rests_on(6, 5));
+  const Segmenter seg(rec.info().calibration);
+  const Segmentation s = seg.segment(rec.frame(0));
+  const LabelImage gt = rec.render(0).labels;
+  const Best box = best_region(s.labels, gt, 4);
+  const Best plate = best_region(s.labels, gt, 5);
+  const Best bowl = best_region(s.labels, gt, 6);
+  std::printf("synth:3:sequence frame 0 box / plate / bowl: best IoU %.3f / %.3f / %.3f, regions %u / %u / %u\n",
+              box.iou, plate.iou, bowl.iou, box.region, plate.region, bowl.region);
+  EXPECT_GE(box.iou, 0.8);
+  EXPECT_GE(plate.iou, 0.7);
+  EXPECT_GE(bowl.iou, 0.7);
+  EXPECT_NE(box.region, plate.region);
+  EXPECT_NE(plate.region, bowl.region);
+  EXPECT_NE(box.region, bowl.region);
+}
+
+}  // namespace
+}  // namespace unstack
