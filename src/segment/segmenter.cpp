@@ -43,6 +43,11 @@ class UnionFind {
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 /// How far (pixels) across unlabelled pixels two patches still count as neighbours.
 constexpr int kGap = 4;
+/// Two patches whose mean chromaticities (r, g over r + g + b) along their boundary differ by
+/// more than this (L1) are two objects (pairs where both pixels are at least
+/// SegmenterConfig::growth_chroma_min_level; at least 10 and half of the boundary's pairs).
+/// Not yet in SegmenterConfig (a header change rebuilds most of the project); 0 disables.
+constexpr double kColourEdge = 0.35;
 
 struct PatchStats {
   std::size_t pixels = 0;
@@ -63,6 +68,10 @@ struct Edge {
   /// Sum over the pairs of p(lower patch id) - p(higher patch id): its mean projected on the
   /// patches' normal is the height of a step between two parallel surfaces.
   float across[3] = {0, 0, 0};
+  /// Pairs where both sides have a colour, and the sums of their chromaticities (lower patch id
+  /// side first).
+  std::uint32_t coloured = 0;
+  float chroma[4] = {0, 0, 0, 0};
 };
 
 std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
@@ -411,43 +420,43 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // jump), so the large patches become neighbours and the merge step sees real boundaries. The
   // statistics stay those of the core pixels. Only pixels with a claimable neighbour seed the
   // queue (the others never claim anything); entries are packed (x, y).
+  // Chromaticity (r, g over r + g + b, 0..255) of the RGB guide, where bright enough to be
+  // stable: growth does not cross a colour edge between two such pixels (an orange plate on a
+  // blue box, whose 1.5 cm rim the depth alone does not separate from the box at 1 m).
+  std::vector<std::uint16_t> chroma;
+  const bool use_colour = c.growth_chroma > 0 && !rgb.empty() && rgb.width() == w && rgb.height() == h;
+  constexpr std::uint16_t kDark = 0xffff, kUnknown = 0xfffe;
+  // Computed when first needed: growth visits a small share of the frame.
+  if (use_colour) chroma.assign(n, kUnknown);
+  const Rgb8* C = use_colour ? rgb.data() : nullptr;
+  const int dark = 3 * c.growth_chroma_min_level;
+  auto chroma_of = [&](std::size_t i) {
+    if (chroma[i] == kUnknown) {
+      const int sum = C[i].r + C[i].g + C[i].b;
+      if (sum < dark) {
+        chroma[i] = kDark;
+      } else {
+        const float k = 255.0f / static_cast<float>(sum);
+        const int r = static_cast<int>(static_cast<float>(C[i].r) * k);
+        const int g = static_cast<int>(static_cast<float>(C[i].g) * k);
+        chroma[i] = static_cast<std::uint16_t>((std::min(r, 253) << 8) | g);
+      }
+    }
+    return chroma[i];
+  };
+  int chroma_max = static_cast<int>(c.growth_chroma * 255.0);
+  // chroma[] of a claimed pixel too dark to have a colour becomes its claimer's, so dark
+  // pixels (print, shadow) do not bridge two colours.
+  auto same_colour = [&](std::size_t i, std::size_t j) {
+    if (!use_colour) return true;
+    const std::uint16_t a = chroma_of(i), b = chroma_of(j);
+    if (a == kDark || b == kDark) return true;
+    return std::abs((a >> 8) - (b >> 8)) + std::abs((a & 0xff) - (b & 0xff)) <= chroma_max;
+  };
   {
     for (std::size_t i = 0; i < n; ++i) {
       if (patch[i] != kNone && stats[patch[i]].pixels < c.min_patch_pixels) patch[i] = kNone;
     }
-    // Chromaticity (r, g over r + g + b, 0..255) of the RGB guide, where bright enough to be
-    // stable: growth does not cross a colour edge between two such pixels (an orange plate on a
-    // blue box, whose 1.5 cm rim the depth alone does not separate from the box at 1 m).
-    std::vector<std::uint16_t> chroma;
-    const bool use_colour = c.growth_chroma > 0 && !rgb.empty() && rgb.width() == w && rgb.height() == h;
-    constexpr std::uint16_t kDark = 0xffff, kUnknown = 0xfffe;
-    // Computed when first needed: growth visits a small share of the frame.
-    if (use_colour) chroma.assign(n, kUnknown);
-    const Rgb8* C = use_colour ? rgb.data() : nullptr;
-    const int dark = 3 * c.growth_chroma_min_level;
-    auto chroma_of = [&](std::size_t i) {
-      if (chroma[i] == kUnknown) {
-        const int sum = C[i].r + C[i].g + C[i].b;
-        if (sum < dark) {
-          chroma[i] = kDark;
-        } else {
-          const float k = 255.0f / static_cast<float>(sum);
-          const int r = static_cast<int>(static_cast<float>(C[i].r) * k);
-          const int g = static_cast<int>(static_cast<float>(C[i].g) * k);
-          chroma[i] = static_cast<std::uint16_t>((std::min(r, 253) << 8) | g);
-        }
-      }
-      return chroma[i];
-    };
-    const int chroma_max = static_cast<int>(c.growth_chroma * 255.0);
-    // chroma[] of a claimed pixel too dark to have a colour becomes its claimer's, so dark
-    // pixels (print, shadow) do not bridge two colours.
-    auto same_colour = [&](std::size_t i, std::size_t j) {
-      if (!use_colour) return true;
-      const std::uint16_t a = chroma_of(i), b = chroma_of(j);
-      if (a == kDark || b == kDark) return true;
-      return std::abs((a >> 8) - (b >> 8)) + std::abs((a & 0xff) - (b & 0xff)) <= chroma_max;
-    };
     auto claimable = [&](std::size_t i, std::size_t j) {
       return patch[j] == kNone && P[j].valid() && on_plane[j] == on_plane[i] &&
              depth_okf(P[i], P[j]) && same_colour(i, j);
@@ -504,6 +513,17 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
           e.across[2] += sgn * (P[i].z - P[j].z);
           const double z = std::min(P[i].z, P[j].z);
           if (std::abs(P[i].z - P[j].z) < k * (c.depth_abs + c.depth_rel * z * z)) ++e.continuous;
+          if (use_colour) {
+            const std::uint16_t ci = chroma_of(i), cj = chroma_of(j);
+            if (ci != kDark && cj != kDark) {
+              const std::uint16_t lo = patch[i] < patch[j] ? ci : cj, hi = patch[i] < patch[j] ? cj : ci;
+              ++e.coloured;
+              e.chroma[0] += static_cast<float>(lo >> 8);
+              e.chroma[1] += static_cast<float>(lo & 0xff);
+              e.chroma[2] += static_cast<float>(hi >> 8);
+              e.chroma[3] += static_cast<float>(hi & 0xff);
+            }
+          }
           return;
         }
       };
@@ -526,6 +546,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
 
   // 4. Merge patches into objects. Each edge is classified once: mergeable (convex or flat and
   //    depth-continuous), concave (never inside one object), or neither.
+  const auto colour_edge = static_cast<float>(kColourEdge);
   const double cos_flat = std::cos(c.flat_angle_deg * kPi / 180.0);
   const double concave_tol = std::sin(c.concave_tolerance_deg * kPi / 180.0);
   struct Candidate {
@@ -565,6 +586,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       const double step = std::abs(nm.dot(across)) / static_cast<double>(e.pairs);
       const double z = std::min(sa.centroid().z(), sb.centroid().z());
       if (step > c.step_height + kinect_sigma_z(z)) is_concave = true;
+    }
+    // A colour edge: the mean chromaticities on either side of the boundary (pairs where both
+    // pixels have a colour, at least half of them) differ by more than colour_edge (L1): two
+    // objects, like a concave fold (a yellow book leaning on a purple box at 1.4 m, where the
+    // faces fragment and the folds are not found).
+    if (colour_edge > 0 && e.coloured >= 10 && 2 * e.coloured >= e.pairs) {
+      const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
+      const float dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
+      if (dc > colour_edge) is_concave = true;
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;

@@ -115,3 +115,36 @@ TEST(SegmenterSynth, PlateAndBowlStackedOnABoxAreThreeRegions) {
 
 }  // namespace
 }  // namespace unstack
+
+namespace unstack {
+namespace {
+
+// A yellow book (synth object 12) leaning on a purple box (11) that stands on a flat box (10),
+// 1.3-1.5 m away (synth:19:sequence:120, frame 0): the faces fragment into many patches and the
+// folds between them are not found, so book and box were one region (best IoU 0.304 / 0.371).
+// The colour edge between their patches (mean chromaticity along the boundary) separates them.
+TEST(SegmenterSynth, BookLeaningOnABoxIsSeparatedByColour) {
+  // The 120-frame sequence of test_replan (a sequence's first frame depends on its length).
+  const synth::SynthRecording rec(synth::SynthSpec{19, synth::SceneKind::kSequence, 120});
+  const synth::Scene scene = rec.sequence().at(0);
+  ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
+  ASSERT_EQ(scene.object(12).kind, synth::ObjectKind::kBook);
+  bool leans = false;
+  for (const synth::SupportLink& l : scene.active_links()) {
+    leans |= l.supported == 12 && l.supporter == 11 && l.type == synth::SupportType::kSide;
+  }
+  ASSERT_TRUE(leans);
+  const Segmenter seg(rec.info().calibration);
+  const Segmentation s = seg.segment(rec.frame(0));
+  const LabelImage gt = rec.render(0).labels;
+  const Best box = best_region(s.labels, gt, 11);
+  const Best book = best_region(s.labels, gt, 12);
+  std::printf("synth:19:sequence frame 0 box / book: best IoU %.3f / %.3f, regions %u / %u\n",
+              box.iou, book.iou, box.region, book.region);
+  EXPECT_GE(box.iou, 0.8);
+  EXPECT_GE(book.iou, 0.45);
+  EXPECT_NE(box.region, book.region);
+}
+
+}  // namespace
+}  // namespace unstack
