@@ -19,6 +19,9 @@ FusedSupportClassifier::FusedSupportClassifier(ProbabilisticPairClassifier& lear
       config_.veto_factor > 1) {
     throw std::invalid_argument("FusionConfig: geometric_floor and veto_factor must be in [0, 1]");
   }
+  if (!(config_.veto_container_width >= 0)) {
+    throw std::invalid_argument("FusionConfig: veto_container_width must be >= 0");
+  }
 }
 
 std::array<bool, 4> FusedSupportClassifier::vetoed(RegionId a, RegionId b,
@@ -36,7 +39,14 @@ std::array<bool, 4> FusedSupportClassifier::vetoed(RegionId a, RegionId b,
   if (feature(f, PairFeature::kVerticalGap) < -config_.veto_sunk) {
     v[class_index(SupportType::kBelow)] = true;
   }
-  if (scene.region(b).is_plane() ||
+  // A container is an object wider than what it holds (the geometric model's definition, and
+  // what keeps a plate under a narrow bowl from being "inside" the bowl: part of the plate lies
+  // in the bowl's hull, but the plate is wider than the bowl).
+  const bool wider_than_container =
+      config_.veto_container_width > 0 &&
+      scene.region(a).footprint_area >
+          config_.veto_container_width * scene.region(b).footprint_area;
+  if (scene.region(b).is_plane() || wider_than_container ||
       feature(f, PairFeature::kContainment) < config_.veto_containment) {
     v[class_index(SupportType::kContain)] = true;
   }

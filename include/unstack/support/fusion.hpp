@@ -35,6 +35,9 @@ struct FusionConfig {
   double veto_sunk = 0.05;
   /// ... no "contain" when less than this share of A lies inside B's hull, or B is a plane.
   double veto_containment = 0.05;
+  /// ... and no "contain" when A's footprint area is more than this times B's: a container is
+  /// wider than what it holds (0 turns the test off).
+  double veto_container_width = 1.0;
 };
 
 class FusedSupportClassifier final : public ProbabilisticPairClassifier {

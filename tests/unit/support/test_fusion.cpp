@@ -125,6 +125,48 @@ TEST(SupportFusion, ContainmentVeto) {
   EXPECT_EQ(learned.calls, 2U);  // one learned call per fused call (vetoed() asks nothing)
 }
 
+// A narrow bowl (a tray) resting on a wide plate: part of the plate lies inside the bowl's hull
+// (the rim of its floor; on synth:3 a round bowl's hull holds 28 % of the plate), yet the plate is
+// wider than the bowl and cannot be inside it. The share test is turned off here so that the
+// width test alone decides. A confident learned "the bowl contains the plate" is vetoed; the same
+// learned answer for a ball inside the bowl is kept.
+TEST(SupportFusion, NoContainmentOfAnObjectWiderThanTheContainer) {
+  ToyWorld w;
+  w.box(2, {-0.1, -0.1, 0}, {0.1, 0.1, 0.02})                   // the plate
+      .tray(3, {-0.04, -0.04, 0.02}, {0.04, 0.04, 0.1}, 0.005)  // the bowl on it
+      .sphere(4, {0, 0, 0.05}, 0.025);                          // a ball in the bowl
+  const Scene s = w.scene();
+  const RegionId plate = 1;
+  const RegionId bowl = 2;
+  const RegionId ball = 3;
+  ASSERT_GT(s.region(plate).footprint_area, 2 * s.region(bowl).footprint_area);
+  const auto f = pair_features(s, plate, bowl);
+  ASSERT_GT(feature(f, PairFeature::kContainment), 0.0);  // partly in the bowl's hull
+  StubLearned learned;
+  learned.answers[{plate, bowl}] = {0.05, 0.04, 0.8, 0.11};  // what the network said on synth:3
+  learned.answers[{bowl, plate}] = {0.8, 0.0, 0.1, 0.1};
+  learned.answers[{ball, bowl}] = {0.05, 0.04, 0.8, 0.11};
+  GeometricSupportModel geo(s);
+  FusionConfig cfg;
+  cfg.veto_containment = 0.0;
+  FusedSupportClassifier fused(learned, geo, cfg);
+  EXPECT_TRUE(fused.vetoed(plate, bowl, f)[class_index(SupportType::kContain)]);
+  EXPECT_NE(fused.classify(plate, bowl).type, SupportType::kContain);
+  EXPECT_EQ(fused.classify(bowl, plate).type, SupportType::kBelow);
+  EXPECT_FALSE(
+      fused.vetoed(ball, bowl, pair_features(s, ball, bowl))[class_index(SupportType::kContain)]);
+  EXPECT_EQ(fused.classify(ball, bowl).type, SupportType::kContain);
+  // With the width test off, the learned containment survives the fusion: the test is what
+  // rules it out.
+  FusionConfig off = cfg;
+  off.veto_container_width = 0;
+  FusedSupportClassifier without(learned, geo, off);
+  EXPECT_EQ(without.classify(plate, bowl).type, SupportType::kContain);
+  FusionConfig bad;
+  bad.veto_container_width = -1;
+  EXPECT_THROW(FusedSupportClassifier(learned, geo, bad), std::invalid_argument);
+}
+
 // A learned model's raw outputs through FunctionPairClassifier and normalised().
 TEST(SupportFusion, FunctionAdapterAndNormalisation) {
   EXPECT_EQ(normalised({2, 1, 1, 0}), (SupportDistribution{0.5, 0.25, 0.25, 0}));
