@@ -5,7 +5,7 @@
 #   3. asan     the whole suite under AddressSanitizer + UBSan (preset asan: the libraries, `unstack`
 #               and the test programs; no benchmarks, fuzzers, hand-run tools or soak)
 #   4. tsan     the pipeline tests (pipeline, background, replan, live, faults) under ThreadSanitizer
-#               (preset tsan, only their targets)
+#               (preset tsan, only their targets; oneTBB instrumented too: scripts/tbb-tsan.sh)
 # Sanitizer builds run several times slower: their presets set UNSTACK_TEST_TIME_SCALE (asan 5,
 # tsan 10), which multiplies every test's CTest timeout and, through the environment CTest gives
 # each test, every time bound inside the tests (tests/test_support.hpp, docs/HARDENING.md).
@@ -37,6 +37,8 @@ end() {
 # Clang and its sanitizer / libFuzzer runtimes are needed only by the fuzz step.
 extra=""
 [ "$do_fuzz" = "1" ] && extra="clang libclang-rt-14-dev"
+# curl fetches oneTBB's source from Debian's archive for the tsan step (scripts/tbb-tsan.sh).
+[ "$do_tsan" = "1" ] && extra="$extra curl"
 
 begin release
 UNSTACK_EXTRA_PACKAGES="${UNSTACK_EXTRA_PACKAGES:-} $extra" scripts/setup.sh
@@ -69,12 +71,14 @@ fi
 if [ "$do_tsan" = "1" ]; then
   begin tsan
   cmake --preset tsan >/dev/null
-  # Debian's libtbb.so is not built with -fsanitize=thread: its scheduler's synchronisation is
-  # invisible to TSan, so task memory it recycles looks like races. tsan.supp suppresses only
-  # frames of oneTBB, and libOpenNI2's own mutex misuse at start-up (docs/PIPELINE.md,
-  # docs/HARDENING.md); a race between two unstack frames fails. Exported before the build:
-  # gtest discovery runs every test program once at build time.
+  # Debian's libtbb.so is not built with -fsanitize=thread: the flow graph's hand-overs would be
+  # invisible to TSan. scripts/tbb-tsan.sh builds an instrumented libtbb.so.12 of the same
+  # version from Debian's source archive (about 4 min); the tests run with it first on
+  # LD_LIBRARY_PATH, so tsan.supp names no oneTBB frame (docs/HARDENING.md, "Sanitizers").
+  # Both are exported before the build: gtest discovery runs every test program once.
+  scripts/tbb-tsan.sh build-tsan/tbb-tsan
   export TSAN_OPTIONS="suppressions=$PWD/tests/unit/pipeline/tsan.supp:halt_on_error=1:second_deadlock_stack=1"
+  export LD_LIBRARY_PATH="$PWD/build-tsan/tbb-tsan/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
   # Only what the pipeline tests need: the CLI they run and their test programs.
   cmake --build build-tsan -j "$jobs" --target unstack test_pipeline test_background_stage test_replan test_live test_faults fakenect_probe
   ctest --test-dir build-tsan --output-on-failure --timeout 900 -j "$jobs" \

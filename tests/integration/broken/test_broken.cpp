@@ -60,8 +60,11 @@ class Broken : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir;
     const auto r = run_unstack("convert synth:3:sequence:12 --to " + (dir_->path() / "dump").string(), 180);
-    ASSERT_EQ(r.exit_code, 0) << r.output;
+    // Not an ASSERT here: a fatal failure in SetUpTestSuite makes gtest skip the tests, and CTest
+    // reports a skip, not a failure. Every test fails in SetUp instead.
+    setup_error_ = r.exit_code == 0 ? "" : "unstack convert failed (" + std::to_string(r.exit_code) + "): " + r.output;
   }
+  void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
   static void TearDownTestSuite() {
     delete dir_;
     dir_ = nullptr;
@@ -74,6 +77,7 @@ class Broken : public ::testing::Test {
   static std::string depth_file(const fs::path& dump, std::size_t k) { return of_type(index_lines(dump), 'd').at(k); }
 
   static TempDir* dir_;
+  static inline std::string setup_error_;
   TempDir tmp_;
 };
 TempDir* Broken::dir_ = nullptr;

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -34,8 +35,15 @@ class Child {
     std::vector<char*> argv;
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
+    // The given entries replace this process's entries of the same name: the dynamic loader reads
+    // the last LD_LIBRARY_PATH of the block, getenv the first, so a name must appear once.
     std::vector<std::string> env_s(env);
-    for (char** e = environ; *e != nullptr; ++e) env_s.emplace_back(*e);
+    for (char** e = environ; *e != nullptr; ++e) {
+      const std::string_view entry(*e);
+      const auto name = entry.substr(0, entry.find('=') + 1);  // "NAME="
+      const bool replaced = std::any_of(env.begin(), env.end(), [&](const std::string& x) { return x.rfind(name, 0) == 0; });
+      if (!replaced) env_s.emplace_back(entry);
+    }
     std::vector<char*> envp;
     for (auto& e : env_s) envp.push_back(e.data());
     envp.push_back(nullptr);

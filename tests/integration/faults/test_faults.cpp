@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -93,6 +94,12 @@ TEST(Faults, SignalDuringReplayLeavesValidJsonLines) {
 }
 
 /// A copy of `src` (symlinks) where every entry after the `k`-th depth frame is `gap_s` later.
+/// ":" + this process's LD_LIBRARY_PATH, or "" (the tsan step puts an instrumented oneTBB there).
+std::string inherited_library_path() {
+  const char* p = std::getenv("LD_LIBRARY_PATH");
+  return p != nullptr && *p != '\0' ? std::string(":") + p : std::string();
+}
+
 fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double gap_s) {
   fs::create_directories(dst);
   std::ifstream in(src / "INDEX.txt");
@@ -122,7 +129,7 @@ TEST(Faults, SignalWhileLiveStreamIsStalled) {
   const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(120.0));
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
   Child c(UNSTACK_EXE, args_of("live --timeout " + std::to_string(std::min(testing::scaled_s(20), 60)) + " --on-stall error"), out, err,
-          {"FAKENECT_PATH=" + dump.string(), "LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/fakenect"});
+          {"FAKENECT_PATH=" + dump.string(), "LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/fakenect" + inherited_library_path()});
   // Frames 1-20 arrive within about a second (a loaded machine drops some: every frame is output
   // or counted as dropped); then nothing comes for 60 s.
   ASSERT_TRUE(c.wait_until([&] { return testing::count_lines(out) >= 1; }, 90)) << testing::slurp(err);
@@ -151,9 +158,15 @@ class StreamFaults : public ::testing::Test {
       const auto r = testing::run_unstack("convert synth:" + std::to_string(seed) + ":sequence:12 --to " +
                                               (dir_->path() / name).string(),
                                           180);
-      ASSERT_EQ(r.exit_code, 0) << r.output;
+      // Not an ASSERT here: a fatal failure in SetUpTestSuite makes gtest skip the tests, and
+      // CTest reports a skip, not a failure. Every test fails in SetUp instead.
+      if (r.exit_code != 0 && setup_error_.empty()) {
+        setup_error_ = "unstack convert synth:" + std::to_string(seed) + " failed (" + std::to_string(r.exit_code) +
+                       "): " + r.output;
+      }
     }
   }
+  void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
   static void TearDownTestSuite() {
     delete dir_;
     dir_ = nullptr;
@@ -195,6 +208,7 @@ class StreamFaults : public ::testing::Test {
   }
 
   static TempDir* dir_;
+  static inline std::string setup_error_;
   TempDir tmp_;
 };
 TempDir* StreamFaults::dir_ = nullptr;
@@ -303,7 +317,11 @@ TEST(Faults, SignalDuringAGapInPacedReplay) {
   TempDir t;
   const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(120.0));
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
-  Child c(UNSTACK_EXE, args_of("replay " + dump.string() + " --rate recorded --frames"), out, err);
+  // Paced replay drops what it cannot keep up with, and this test counts the 20 frames before the
+  // gap: under a sanitizer (time_scale() times slower) the recording is played that much slower.
+  const std::string rate =
+      testing::time_scale() == 1.0 ? "recorded" : std::to_string(1.0 / testing::time_scale());
+  Child c(UNSTACK_EXE, args_of("replay " + dump.string() + " --rate " + rate + " --frames"), out, err);
   // The first 20 frames take under a second of recorded time; a loaded machine may take longer.
   ASSERT_TRUE(c.wait_until([&] { return testing::count_lines(out) >= 20; }, 120)) << testing::slurp(err);
   std::this_thread::sleep_for(std::chrono::duration<double>(testing::scaled(2.0)));  // in the gap

@@ -178,11 +178,15 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
 }
 
 // --frames stops early without waiting for the recording to end; the readers are then joined.
+// Live mode drops what it cannot keep up with: under a sanitizer the recording is played
+// time_scale() times slower (and the watchdog waits that much longer), so ten frames still arrive.
 TEST(Live, FramesLimitStopsEarly) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  const auto r = run(under_fakenect(testing::real_data("openiss-desk"), "--frames 10"), t);
+  const auto r = run(under_fakenect(slowed_dump(testing::real_data("openiss-desk"), t / "slow"),
+                                    "--frames 10 --timeout " + testing::scaled_arg(1.0)),
+                     t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json_lines(r.out).size(), 10u);
   EXPECT_NE(r.err.find("live: 10 frames"), std::string::npos) << r.err;
