@@ -87,6 +87,7 @@ int run_live(const LiveCliOptions& o) {
     ro.threads = o.threads;
     ro.max_in_flight = o.in_flight;
     ro.drop_when_busy = true;
+    apply_run_options(o.pipeline, ro);
     ro.latency_from_host_time = true;
     ro.trace = !o.trace.empty();
     ViewOutputs views(o.view, source.info());

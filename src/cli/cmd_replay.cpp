@@ -48,6 +48,7 @@ int run_replay_pipeline(const ReplayCliOptions& o, Replayer& replayer, const Sou
   ro.threads = o.threads;
   ro.max_in_flight = o.in_flight;
   ro.drop_when_busy = speed > 0;
+  apply_run_options(o.pipeline, ro);
   ro.trace = !o.trace.empty();
   ViewOutputs views(o.view, info);
   ro.should_stop = [&views] { return interrupted() || views.stop_requested(); };

@@ -35,6 +35,15 @@ void add_pipeline_options(CLI::App& app, PipelineCliOptions& o) {
                  "paced: live, --rate other than max)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "background", "inline"}));
+  app.add_option("--release-memory", o.release_memory_s,
+                 "Every S seconds, return the allocator's free pages to the system, so a long run's "
+                 "resident memory stays flat (0 = never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+}
+
+void apply_run_options(const PipelineCliOptions& o, pipeline::RunOptions& run) {
+  run.release_memory_every_s = o.release_memory_s;
 }
 
 pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Calibration& calibration,

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "unstack/core/calibration.hpp"
+#include "unstack/pipeline/runner.hpp"
 #include "unstack/pipeline/stage.hpp"
 #include "unstack/pipeline/stages.hpp"
 
@@ -22,9 +23,13 @@ struct PipelineCliOptions {
   std::string events;           ///< plan events (JSON lines) to this file, "-" = stdout
   int settle_frames = 4;
   std::string scene_jobs = "auto";  ///< auto | background | inline
+  double release_memory_s = 10.0;   ///< RunOptions::release_memory_every_s
 };
 
 void add_pipeline_options(CLI::App& app, PipelineCliOptions& options);
+
+/// The run options the pipeline options set (release_memory_every_s).
+void apply_run_options(const PipelineCliOptions& options, pipeline::RunOptions& run);
 
 /// The pipeline configuration for frames of `calibration`. `paced`: frames arrive at their own
 /// rate and are dropped when the graph is busy (live, paced replay): --scene-jobs auto then

@@ -11,6 +11,8 @@
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -32,6 +34,26 @@ double latency_ms(const FrameContext& ctx, const RunOptions& o) {
   if (o.latency_from_host_time) return (unix_now() - ctx.frame().host_time()) * 1000.0;
   return std::chrono::duration<double, std::milli>(Clock::now() - ctx.born()).count();
 }
+
+// Calls malloc_trim at most once every `every_s` seconds (0 = never). Not thread-safe: one
+// caller, the thread that admits frames.
+class MemoryReleaser {
+ public:
+  explicit MemoryReleaser(double every_s) : every_s_(every_s), last_(Clock::now()) {}
+  void tick() {
+    if (every_s_ <= 0) return;
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < every_s_) return;
+    last_ = now;
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
+  }
+
+ private:
+  double every_s_;
+  Clock::time_point last_;
+};
 
 void run_stage(const StageSlot& stage, std::size_t index, FrameContext& ctx, Profiler& profiler) {
   const auto begin = Clock::now();
@@ -86,6 +108,7 @@ RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Si
   const auto start = Clock::now();
   Profiler profiler(pipeline.stages().size(), o.trace, start);
   std::uint64_t admitted = 0;
+  MemoryReleaser releaser(o.release_memory_every_s);
   try {
     while (!(o.should_stop && o.should_stop())) {
       if (o.max_frames && admitted >= *o.max_frames) break;
@@ -105,6 +128,7 @@ RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Si
         break;
       }
       record_frame(r, profiler, ctx);
+      releaser.tick();
     }
   } catch (...) {
     r.error = std::current_exception();  // from the source
@@ -266,6 +290,7 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
   });
 
   std::uint64_t admitted = 0;
+  MemoryReleaser releaser(o.release_memory_every_s);
   {
     std::unique_lock lock(mu);
     for (;;) {
@@ -286,6 +311,7 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
       lock.unlock();
       auto msg = std::make_shared<InFlight>(w.frame, admitted, w.born);
       const bool in = limiter->try_put(msg);  // spawns into the graph's arena
+      if (in) releaser.tick();  // not under the lock: the reader may hand over a frame meanwhile
       lock.lock();
       if (in) {
         ++admitted;
@@ -325,13 +351,6 @@ RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& s
       if (!stage_error) stage_error = std::current_exception();
     }
   });
-  {
-    // Every admitted frame has passed the sink (wait_for_all says so). Observing that through
-    // `mu` as well makes the sink's writes to `r` visible to this thread in a way ThreadSanitizer
-    // can see (Debian's libtbb is not instrumented). Bounded: it is already true.
-    std::unique_lock lock(mu);
-    for (int i = 0; i < 100 && completions.load() != admitted; ++i) cv.wait_for(lock, 10ms);
-  }
   reader.join();
   nodes.clear();
   graph.reset();

@@ -49,6 +49,11 @@ struct RunOptions {
   bool latency_from_host_time = false;
   /// Keep one TraceEvent per stage call (for the Chrome trace).
   bool trace = false;
+  /// Every this many seconds of a run, hand the allocator's free pages back to the system
+  /// (glibc malloc_trim; docs/HARDENING.md, "Soak"). Frame buffers (about 1 MiB each) live on
+  /// the malloc heaps of several threads; the holes between them stay resident otherwise, and
+  /// how many there are depends on how the threads interleave. 0 = never.
+  double release_memory_every_s = 10.0;
 };
 
 /// Called once per frame, serially, in admission order, after the last stage.

@@ -10,11 +10,14 @@
 //   deterministic sequence does not drift: the last complete loop's re-plans equal the second's
 //   (the first starts from nothing), counted from the events' "plan_state": "new".
 // Prints the figures (duration, frames, loops, RSS and p99 at start and end) for docs/HARDENING.md.
+// UNSTACK_SOAK_ARGS: extra arguments for the replay, split at spaces (e.g. "--release-memory 0",
+// to compare the allocator settings of docs/HARDENING.md under the same load).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "../faults/spawn.hpp"
 #include "synth_targets.hpp"
@@ -47,10 +50,13 @@ TEST(Soak, LoopedReplayKeepsMemoryAndLatencyFlat) {
   const int target = testing::most_loaded_untouched_object(rec.sequence());
   ASSERT_NE(target, 0);
   const auto out = t / "events.jsonl", err = t / "stderr.txt", stats = t / "stats.json";
-  testing::Child c(UNSTACK_EXE,
-                   {"replay", dump.string(), "--loop", "--frames", "--target",
-                    "label:" + std::to_string(target), "--stats", stats.string()},
-                   out, err);
+  std::vector<std::string> args = {"replay", dump.string(), "--loop", "--frames", "--target",
+                                    "label:" + std::to_string(target), "--stats", stats.string()};
+  if (const char* extra = std::getenv("UNSTACK_SOAK_ARGS")) {
+    std::istringstream words(extra);
+    for (std::string w; words >> w;) args.push_back(w);
+  }
+  testing::Child c(UNSTACK_EXE, args, out, err);
   ASSERT_GT(c.pid(), 0);
   struct Sample {
     double t;

@@ -2,8 +2,11 @@
 // in live mode, exact percentiles, errors returned. Every run is bounded by run_bounded().
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <fstream>
 #include <future>
 #include <numeric>
 #include <random>
@@ -176,6 +179,112 @@ TEST(Pipeline, GraphGivesTheSequentialOutputs) {
     EXPECT_EQ(events_of(40, g), expected) << threads << " threads";
   }
 }
+
+// Handing free pages back to the system after every frame changes nothing in the outputs.
+TEST(Pipeline, ReleasingMemoryEveryFrameKeepsTheOutputs) {
+  RunOptions seq;
+  seq.runner = RunnerKind::kSequential;
+  seq.release_memory_every_s = 0;
+  const auto expected = events_of(24, seq);
+  for (RunnerKind kind : {RunnerKind::kSequential, RunnerKind::kGraph}) {
+    RunOptions o;
+    o.runner = kind;
+    o.threads = 2;
+    o.release_memory_every_s = 1e-9;
+    EXPECT_EQ(events_of(24, o), expected) << (kind == RunnerKind::kGraph ? "graph" : "sequential");
+  }
+}
+
+long resident_kib() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/// On its first frame: allocates 64 MiB in 16 KiB blocks (below glibc's mmap threshold, so on
+/// the heap), keeps every 16th and frees the rest: 60 MiB of free heap between live blocks, which
+/// stays resident until someone trims it.
+struct Fragmenter {
+  static constexpr bool kStateful = true;
+  std::vector<std::unique_ptr<char[]>> kept;
+  long* resident_after_free;
+  std::string_view name() const { return "fragmenter"; }
+  void process(FrameContext& ctx) {
+    if (ctx.admitted() != 0) return;
+    std::vector<std::unique_ptr<char[]>> all;
+    for (int i = 0; i < 4096; ++i) {
+      all.emplace_back(new char[16 * 1024]);
+      std::fill_n(all.back().get(), 16 * 1024, static_cast<char>(i));  // touched: resident
+    }
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (i % 16 == 0) kept.push_back(std::move(all[i]));
+    }
+    all.clear();
+    *resident_after_free = resident_kib();
+  }
+};
+
+// The runner's periodic release returns the holes to the system (RSS drops by most of the 60 MiB);
+// with it off they stay resident.
+// glibc's allocator only: a sanitizer brings its own (with a quarantine of freed blocks).
+TEST(Pipeline, ReleasingMemoryReturnsFreedHeapToTheSystem) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "a sanitizer's allocator, not glibc's";
+#endif
+  for (double every : {0.0, 1e-9}) {
+    FakeSource src(4, 0us, 8, 8);
+    long after_free = 0;
+    Pipeline p;
+    p.add(Fragmenter{{}, &after_free});
+    RunOptions o;
+    o.runner = RunnerKind::kSequential;  // one thread: the blocks are on this thread's heap
+    o.release_memory_every_s = every;
+    const auto r = run_bounded([&] { return run(src, p, nullptr, o); });
+    ASSERT_FALSE(r.error);
+    const long after_run = resident_kib();
+    std::printf("release every %g s: RSS %ld KiB after the frees, %ld KiB after the run\n", every,
+                after_free, after_run);
+    if (every > 0) {
+      EXPECT_LT(after_run, after_free - 40 * 1024) << "released: " << after_free << " -> " << after_run << " KiB";
+    } else {
+      EXPECT_GT(after_run, after_free - 8 * 1024) << "kept: " << after_free << " -> " << after_run << " KiB";
+    }
+  }
+}
+
+#if defined(__SANITIZE_THREAD__)
+/// Stateless, but not: two frames on two workers update one counter without a lock.
+struct RacyStage {
+  static constexpr bool kStateful = false;
+  int* counter;
+  std::string_view name() const { return "racy"; }
+  void process(FrameContext&) const {
+    const int v = *counter;
+    std::this_thread::sleep_for(2ms);
+    *counter = v + 1;
+  }
+};
+
+// The canary of the tsan step: a race in stage code, run by the graph's workers, is reported
+// (exit code 66) and not hidden by tests/unit/pipeline/tsan.supp or by oneTBB's hand-overs.
+TEST(PipelineTsan, ARaceInAStageIsReported) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        int counter = 0;
+        FakeSource src(16, 0us, 8, 8);
+        Pipeline p;
+        p.add(RacyStage{&counter});
+        RunOptions o;
+        o.threads = 2;
+        o.max_in_flight = 4;
+        (void)run_graph(src, p, nullptr, o);
+        std::exit(0);
+      },
+      ::testing::ExitedWithCode(66), "ThreadSanitizer: data race");
+}
+#endif
 
 // The limiter bounds frames between admission and output, and the bound is reached.
 TEST(Pipeline, FramesInFlightAreBounded) {
