@@ -38,6 +38,14 @@ Best best_region(const LabelImage& labels, const LabelImage& gt, std::uint16_t i
   return b;
 }
 
+/// Whether the scene's ground truth has `supported` resting on `supporter` with `type`.
+bool has_link(const synth::Scene& scene, int supported, int supporter, synth::SupportType type) {
+  for (const synth::SupportLink& l : scene.active_links()) {
+    if (l.supported == supported && l.supporter == supporter && l.type == type) return true;
+  }
+  return false;
+}
+
 struct Pair {
   std::uint64_t seed;
   int lower, upper;  ///< object ids
@@ -68,12 +76,6 @@ TEST(SegmenterSynth, StackedAndTouchingObjectsAreSeparateRegions) {
   }
 }
 
-}  // namespace
-}  // namespace unstack
-
-namespace unstack {
-namespace {
-
 // A small stack on a box (synth:3:sequence, train split, frame 0, about 1.05 m away): an orange
 // plate 5.8 cm wide and 1.5 cm tall lying on a blue box, and a narrow dark "bowl" (2.8 cm wide,
 // 8.4 cm tall) standing on the plate. Both small objects break into patches below
@@ -84,19 +86,11 @@ namespace {
 TEST(SegmenterSynth, PlateAndBowlStackedOnABoxAreThreeRegions) {
   const synth::SynthRecording rec(synth::SynthSpec{3, synth::SceneKind::kSequence, 1});
   const synth::Scene scene = rec.sequence().at(0);
-  auto rests_on = [&](int upper, int lower) {
-    for (const synth::SupportLink& l : scene.active_links()) {
-      if (l.supported == upper && l.supporter == lower && l.type == synth::SupportType::kBelow) {
-        return true;
-      }
-    }
-    return false;
-  };
   ASSERT_EQ(scene.object(4).kind, synth::ObjectKind::kBox);
   ASSERT_EQ(scene.object(5).kind, synth::ObjectKind::kPlate);
   ASSERT_EQ(scene.object(6).kind, synth::ObjectKind::kBowl);
-  ASSERT_TRUE(rests_on(5, 4));
-  ASSERT_TRUE(rests_on(6, 5));
+  ASSERT_TRUE(has_link(scene, 5, 4, synth::SupportType::kBelow));
+  ASSERT_TRUE(has_link(scene, 6, 5, synth::SupportType::kBelow));
   const Segmenter seg(rec.info().calibration);
   const Segmentation s = seg.segment(rec.frame(0));
   const LabelImage gt = rec.render(0).labels;
@@ -113,12 +107,6 @@ TEST(SegmenterSynth, PlateAndBowlStackedOnABoxAreThreeRegions) {
   EXPECT_NE(box.region, bowl.region);
 }
 
-}  // namespace
-}  // namespace unstack
-
-namespace unstack {
-namespace {
-
 // A yellow book (synth object 12) leaning on a purple box (11) that stands on a flat box (10),
 // 1.3-1.5 m away (synth:19:sequence:120, frame 0): the faces fragment into many patches and the
 // folds between them are not found, so book and box were one region (best IoU 0.304 / 0.371).
@@ -129,11 +117,7 @@ TEST(SegmenterSynth, BookLeaningOnABoxIsSeparatedByColour) {
   const synth::Scene scene = rec.sequence().at(0);
   ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
   ASSERT_EQ(scene.object(12).kind, synth::ObjectKind::kBook);
-  bool leans = false;
-  for (const synth::SupportLink& l : scene.active_links()) {
-    leans |= l.supported == 12 && l.supporter == 11 && l.type == synth::SupportType::kSide;
-  }
-  ASSERT_TRUE(leans);
+  ASSERT_TRUE(has_link(scene, 12, 11, synth::SupportType::kSide));
   const Segmenter seg(rec.info().calibration);
   const Segmentation s = seg.segment(rec.frame(0));
   const LabelImage gt = rec.render(0).labels;
