@@ -40,8 +40,11 @@ class Child {
     std::vector<std::string> env_s(env);
     for (char** e = environ; *e != nullptr; ++e) {
       const std::string_view entry(*e);
-      const auto name = entry.substr(0, entry.find('=') + 1);  // "NAME="
-      const bool replaced = std::any_of(env.begin(), env.end(), [&](const std::string& x) { return x.rfind(name, 0) == 0; });
+      const auto eq = entry.find('=');
+      const auto name = entry.substr(0, eq == std::string_view::npos ? entry.size() : eq + 1);  // "NAME="
+      const bool replaced =
+          eq != std::string_view::npos &&
+          std::any_of(env.begin(), env.end(), [&](const std::string& x) { return x.rfind(name, 0) == 0; });
       if (!replaced) env_s.emplace_back(entry);
     }
     std::vector<char*> envp;
