@@ -571,6 +571,9 @@ class Builder {
     inner.half = C.dims.head<2>() / 2 - Vector2d(wall, wall);
     inner.round = C.kind == ObjectKind::kBowl;
     inner.owner = ic;
+    // By value: add() below grows scene_.objects, which leaves C dangling (AddressSanitizer:
+    // heap-use-after-free on the second object put in a container).
+    const double container_height = C.dims.z();
     const int n = 1 + rng_.index(3);
     int placed = 0;
     for (int k = 0; k < n; ++k) {
@@ -580,7 +583,7 @@ class Builder {
         o.dims.x() = std::min(o.dims.x(), lim);
         o.dims.y() =
             o.parts.front().shape == Shape::kCylinder ? o.dims.x() : std::min(o.dims.y(), lim);
-        o.dims.z() = std::min(o.dims.z(), C.dims.z() * rng_.uniform(0.6, 2.0));
+        o.dims.z() = std::min(o.dims.z(), container_height * rng_.uniform(0.6, 2.0));
         o = solid(o.kind, o.parts.front().shape, o.dims, 0, o.material);
         bool ok = false;
         for (int i = 0; i < 20 && !ok; ++i) {
