@@ -23,6 +23,20 @@ add_library(unstack_warnings INTERFACE)
 target_compile_options(unstack_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${UNSTACK_WERROR}>:-Werror>)
 
+# Under AddressSanitizer, Eigen stops assuming that malloc returns 16-byte aligned blocks (Memory.h
+# tests __SANITIZE_ADDRESS__) and allocates its aligned blocks by hand: malloc + offset, freed
+# by handmade_aligned_free. Debian's PCL was built without ASan, so it frees such blocks with
+# plain free(). Where a PCL library calls a template instantiated in our code (symbol
+# interposition: std::vector<pcl::PointXYZRGBA, aligned_allocator>::_M_default_append inside
+# OrganizedMultiPlaneSegmentation::segmentAndRefine) and then frees the block itself, ASan
+# reports "attempting free on address which was not malloc()-ed" (unstack eval-segment, PCL
+# planes baseline). ASan's malloc keeps C's guarantee (aligned for max_align_t: 16 bytes on
+# x86-64, Eigen's alignment here, no AVX), so the assumption Debian's libraries were built with
+# holds: say so, and both sides agree on how a block is freed.
+macro(unstack_eigen_malloc_as_debian)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endmacro()
+
 if(UNSTACK_SANITIZE_ADDRESS AND UNSTACK_SANITIZE_THREAD)
   message(FATAL_ERROR "UNSTACK_SANITIZE_ADDRESS and UNSTACK_SANITIZE_THREAD exclude each other")
 endif()
@@ -34,6 +48,7 @@ if(UNSTACK_SANITIZE_ADDRESS)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  unstack_eigen_malloc_as_debian()
 endif()
 if(UNSTACK_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
@@ -48,6 +63,7 @@ if(UNSTACK_BUILD_FUZZERS)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  unstack_eigen_malloc_as_debian()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

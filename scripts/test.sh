@@ -62,7 +62,9 @@ if [ "$do_asan" = "1" ]; then
   # No strict_string_checks: Debian's fakenect library (loaded into unstack by the live tests) calls
   # strchr on a frame buffer that is not NUL-terminated, which strict checking reports as a
   # heap-buffer-overflow in freenect_process_events (docs/HARDENING.md, "Sanitizers").
+  # tests/lsan.supp: leaks inside system libraries only (libdbus, loaded by Qt for `unstack view`).
   ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1" \
+  LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp:print_suppressions=0" \
   UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     ctest --test-dir build-asan --output-on-failure --timeout 900 -j "$jobs" -E '^test_soak\.'
   end asan
