@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "slowed_dump.hpp"
 #include "test_support.hpp"
 #include "unstack/geometry/depth.hpp"
 #include "unstack/io/fakenect.hpp"
@@ -82,27 +83,7 @@ fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double g
   return dst;
 }
 
-/// `src` played time_scale() times slower: a copy (symlinks) whose host times are stretched by that
-/// factor from the first one; `src` itself when the scale is 1. fakenect paces by the host times,
-/// so a sanitizer build (that much slower) sees frames at the rate a Release build sees them.
-fs::path slowed_dump(const fs::path& src, const fs::path& dst) {
-  if (testing::time_scale() == 1.0) return src;
-  fs::create_directories(dst);
-  std::ifstream in(src / "INDEX.txt");
-  std::ofstream out(dst / "INDEX.txt");
-  std::string name;
-  double t0 = -1;
-  while (std::getline(in, name)) {
-    auto e = parse_dump_name(name);
-    if (!e) continue;
-    if (t0 < 0) t0 = e->host_time;
-    const std::string renamed =
-        dump_name(e->type, t0 + testing::scaled(e->host_time - t0), e->device_time);
-    fs::create_symlink(src / name, dst / renamed);
-    out << renamed << "\n";
-  }
-  return dst;
-}
+using testing::slowed_dump;
 
 std::string under_fakenect(const fs::path& dump, const std::string& args) {
   return std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + args;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "slowed_dump.hpp"
 #include "synth_targets.hpp"
 #include "test_support.hpp"
 #include "unstack/synth/ground_truth.hpp"
@@ -83,7 +84,11 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
                    " 2>" + (t / "replay.err").string(),
                600),
             0);
-  ASSERT_EQ(sh(std::string(FAKENECT_EXE) + " " + dump.string() + " " + UNSTACK_EXE + " live " + spec +
+  // Under a sanitizer fakenect plays the dump time_scale() times slower, so live mode drops about
+  // as much as a Release build does at the recorded rate (it dropped most frames otherwise, and
+  // planned on other frames than replay).
+  const fs::path live_dump = testing::slowed_dump(dump, t / "slowed");
+  ASSERT_EQ(sh(std::string(FAKENECT_EXE) + " " + live_dump.string() + " " + UNSTACK_EXE + " live " + spec +
                    " --no-events --timeout " + testing::scaled_arg(1) + " --events " + (t / "live.jsonl").string() + " --stats " +
                    (t / "live.json").string() + " >/dev/null 2>" + (t / "live.err").string(),
                600),
