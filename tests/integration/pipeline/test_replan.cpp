@@ -3,6 +3,7 @@
 // shake every frame. The plan must be made once at the start and re-made exactly once per scene
 // change, never for the hand; each plan's order must agree with the ground truth's for the scene
 // of that frame; the graph runner must give the sequential runner's plans.
+// The benchmark's 300-frame sequence must also give the ground truth's order at every plan.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 
 #include "memory_source.hpp"
 #include "synth_targets.hpp"
+#include "test_support.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/perception_stages.hpp"
 #include "unstack/pipeline/plan_stage.hpp"
@@ -80,25 +82,22 @@ RunOut run_sequence(const synth::SynthRecording& rec, const std::vector<Frame>& 
   return run;
 }
 
-class Replan : public ::testing::TestWithParam<std::uint64_t> {};
-
-TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
-  const std::uint64_t seed = GetParam();
-  synth::SynthRecording rec({seed, synth::SceneKind::kSequence, 120});
-  std::vector<Frame> frames;
-  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+// Checks what every run must give: the first plan, one per change (removal, addition, move) and
+// none for the hand; each plan's order against the ground truth's for the scene it was made on.
+// Asserted: the plan never proposes to remove an object that does not rest on the target
+// (directly or through others) and always ends with the target, in the ground truth's relative
+// order. Returns how many plans match the ground truth's order exactly (printed; how much of the
+// order a plan finds depends on segmentation and the support model, measured by `unstack eval`,
+// docs/EVAL.md).
+std::size_t check_plans(const RunOut& run, const synth::SynthRecording& rec, std::size_t n_frames,
+                        int target, std::uint64_t seed) {
   const auto& seq = rec.sequence();
-  const int target = testing::most_loaded_untouched_object(seq);
-  ASSERT_NE(target, 0);
-
-  const RunOut seq_run = run_sequence(rec, frames, target, RunnerKind::kSequential);
-  if (seq_run.result.error) std::rethrow_exception(seq_run.result.error);
-  EXPECT_EQ(seq_run.result.frames, frames.size());
-  EXPECT_EQ(seq_run.result.dropped, 0u);
-  // The first plan and one per change (removal, addition, move); none for the hand.
-  ASSERT_EQ(seq_run.plans.size(), 4u);
-  EXPECT_EQ(seq_run.result.replans, 4u);
-  EXPECT_EQ(seq_run.plans[0].frame, 0u);
+  EXPECT_EQ(run.result.frames, n_frames);
+  EXPECT_EQ(run.result.dropped, 0u);
+  EXPECT_EQ(run.plans.size(), 4u);
+  EXPECT_EQ(run.result.replans, 4u);
+  if (run.plans.empty()) return 0;
+  EXPECT_EQ(run.plans[0].frame, 0u);
   std::vector<int> changes;
   for (const auto& e : seq.events) {
     if (e.type == synth::SequenceEvent::Type::kRemove || e.type == synth::SequenceEvent::Type::kAdd ||
@@ -107,19 +106,15 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
     }
   }
   std::sort(changes.begin(), changes.end());
-  for (std::size_t k = 1; k < seq_run.plans.size(); ++k) {
-    EXPECT_GE(static_cast<int>(seq_run.plans[k].frame), changes[k - 1]) << "re-plan " << k;
+  for (std::size_t k = 1; k < run.plans.size() && k - 1 < changes.size(); ++k) {
+    EXPECT_GE(static_cast<int>(run.plans[k].frame), changes[k - 1]) << "re-plan " << k;
   }
-  // Each plan's order against the ground truth's for the scene it was made on. Asserted: the plan
-  // never proposes to remove an object that does not rest on the target (directly or through
-  // others) and always ends with the target, in the ground truth's relative order; how much of the
-  // ground-truth order it finds (recall, exact match) depends on segmentation and the support
-  // model, and is printed here and measured by `unstack eval` (docs/EVAL.md).
   std::size_t exact = 0;
-  for (const auto& e : seq_run.plans) {
+  for (const auto& e : run.plans) {
     const synth::Scene s = seq.at(static_cast<int>(e.frame));
     const auto gt = synth::support_plan(s.active_links(), target);
-    ASSERT_FALSE(e.order_gt.empty());
+    EXPECT_FALSE(e.order_gt.empty());
+    if (e.order_gt.empty()) continue;
     EXPECT_EQ(e.order_gt.back(), target) << "frame " << e.frame;
     std::size_t pos = 0;
     for (int id : e.order_gt) {
@@ -135,6 +130,23 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
                 e.order_gt.size(), gt.removal_order.size(),
                 e.order_gt == gt.removal_order ? " (exact)" : "");
   }
+  return exact;
+}
+
+class Replan : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
+  const std::uint64_t seed = GetParam();
+  synth::SynthRecording rec({seed, synth::SceneKind::kSequence, 120});
+  std::vector<Frame> frames;
+  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  const int target = testing::most_loaded_untouched_object(rec.sequence());
+  ASSERT_NE(target, 0);
+
+  const RunOut seq_run = run_sequence(rec, frames, target, RunnerKind::kSequential);
+  if (seq_run.result.error) std::rethrow_exception(seq_run.result.error);
+  ASSERT_EQ(seq_run.plans.size(), 4u);
+  const std::size_t exact = check_plans(seq_run, rec, frames.size(), target, seed);
   RecordProperty("exact_orders", static_cast<int>(exact));
   // The pair cache keeps only answers about the current scene's regions: bounded by its pairs.
   for (const auto& e : seq_run.plans) {
@@ -153,6 +165,24 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
     EXPECT_EQ(graph_run.plans[k].frame, seq_run.plans[k].frame);
     EXPECT_EQ(graph_run.plans[k].order, seq_run.plans[k].order);
   }
+}
+
+// Issue 7's throughput sequence (tests/bench/bench_replan.cpp: synth:3:sequence, 300 frames, the
+// target with most on it), through the graph runner as the benchmark runs it: exactly three
+// re-plans after the first, and every plan gives the ground truth's removal order exactly.
+// Release only: the 120-frame cases above run the same code under the sanitizers, where 300
+// rendered frames take minutes.
+TEST(ReplanBenchmarkSequence, EveryPlanGivesTheGroundTruthOrder) {
+  if (unstack::testing::time_scale() > 1.0) GTEST_SKIP() << "Release only (sanitizer build)";
+  synth::SynthRecording rec({3, synth::SceneKind::kSequence, 300});
+  std::vector<Frame> frames;
+  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  const int target = testing::most_loaded_untouched_object(rec.sequence());
+  ASSERT_NE(target, 0);
+  const RunOut run = run_sequence(rec, frames, target, RunnerKind::kGraph);
+  if (run.result.error) std::rethrow_exception(run.result.error);
+  ASSERT_EQ(run.plans.size(), 4u);
+  EXPECT_EQ(check_plans(run, rec, frames.size(), target, 3), 4u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Synth, Replan, ::testing::Values(3ull, 19ull));
