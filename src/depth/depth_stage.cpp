@@ -29,6 +29,7 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 struct Scratch {
   std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, lo, vmax, vmin, rbuf;
   std::vector<std::uint32_t> ia, im;
+  std::vector<std::uint8_t> diff;
 };
 Scratch& scratch() {
   thread_local Scratch s;
@@ -244,25 +245,49 @@ void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigm
       lut[d] = static_cast<float>(std::pow(base, 1.0 + sigma_s / sigma_r * static_cast<double>(d)));
     }
   }
-  auto l1 = [](const Rgb8& p, const Rgb8& q) {
-    return static_cast<std::size_t>(std::abs(int{p.r} - int{q.r}) + std::abs(int{p.g} - int{q.g}) +
-                                    std::abs(int{p.b} - int{q.b}));
-  };
   // Weights of the first iteration: horizontal (pixel x from x - 1) straight into the block
   // layout, vertical (row y from y - 1) row-major; weight 0 where there is no left / upper
   // neighbour and in padding lanes.
   float* wxb = s.wxb.data();
   std::fill(wxb, wxb + blocks * kLanes * W, 0.0f);
+  // The per-channel absolute differences are taken on the interleaved bytes (16 at a time),
+  // then summed per pixel: the L1 RGB distance |dr| + |dg| + |db| (0..765).
+  ensure(s.diff, 3 * W);
+  std::uint8_t* ad = s.diff.data();
+  auto absdiff_bytes = [](const std::uint8_t* p, const std::uint8_t* q, std::size_t len,
+                          std::uint8_t* out) {
+    std::size_t k = 0;
+#if defined(__SSE2__)
+    for (; k + 16 <= len; k += 16) {
+      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + k));
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + k));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + k),
+                       _mm_or_si128(_mm_subs_epu8(a, b), _mm_subs_epu8(b, a)));
+    }
+#endif
+    for (; k < len; ++k) out[k] = static_cast<std::uint8_t>(p[k] > q[k] ? p[k] - q[k] : q[k] - p[k]);
+  };
   for (std::size_t y = 0; y < H; ++y) {
     const Rgb8* row = rgb + y * W;
+    const auto* rb = reinterpret_cast<const std::uint8_t*>(row);
     float* blk = wxb + (y / kLanes) * kLanes * W + (y % kLanes);
-    for (std::size_t x = 1; x < W; ++x) blk[x * kLanes] = lut[l1(row[x], row[x - 1])];
+    if (W > 1) {
+      // ad[3 (x - 1) + c] = |row[x].c - row[x - 1].c| for x >= 1.
+      absdiff_bytes(rb + 3, rb, 3 * (W - 1), ad);
+      for (std::size_t x = 1; x < W; ++x) {
+        const std::uint8_t* e = ad + 3 * (x - 1);
+        blk[x * kLanes] = lut[std::size_t{e[0]} + e[1] + e[2]];
+      }
+    }
     float* wyr = s.wy.data() + y * W;
     if (y == 0) {
       std::fill(wyr, wyr + W, 0.0f);
     } else {
-      const Rgb8* up = row - W;
-      for (std::size_t x = 0; x < W; ++x) wyr[x] = lut[l1(row[x], up[x])];
+      absdiff_bytes(rb, rb - 3 * W, 3 * W, ad);
+      for (std::size_t x = 0; x < W; ++x) {
+        const std::uint8_t* e = ad + 3 * x;
+        wyr[x] = lut[std::size_t{e[0]} + e[1] + e[2]];
+      }
     }
   }
   float* A = s.ha.data();
@@ -330,7 +355,7 @@ void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigm
 /// validity, in 32-bit unsigned arithmetic: a box sum taken from them is exact (wrap-around
 /// cancels) as long as the box's own sum fits in 32 bits (radius up to ~100 pixels at 10 m).
 constexpr double kFixed = 1e4;  // 0.1 mm
-void integrals(const float* a, const float* m, int w, int h, Scratch& s) {
+void integrals(const float* depth, int w, int h, Scratch& s) {
   const auto W1 = static_cast<std::size_t>(w) + 1;
   const std::size_t n1 = W1 * (static_cast<std::size_t>(h) + 1);
   ensure(s.ia, n1);
@@ -338,8 +363,7 @@ void integrals(const float* a, const float* m, int w, int h, Scratch& s) {
   std::fill(s.ia.begin(), s.ia.begin() + static_cast<std::ptrdiff_t>(W1), 0u);
   std::fill(s.im.begin(), s.im.begin() + static_cast<std::ptrdiff_t>(W1), 0u);
   for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y) {
-    const float* ar = a + y * (W1 - 1);
-    const float* mr = m + y * (W1 - 1);
+    const float* dr = depth + y * (W1 - 1);
     std::uint32_t* ia = s.ia.data() + (y + 1) * W1;
     std::uint32_t* im = s.im.data() + (y + 1) * W1;
     const std::uint32_t* pa = ia - W1;
@@ -347,8 +371,9 @@ void integrals(const float* a, const float* m, int w, int h, Scratch& s) {
     std::uint32_t ra = 0, rm = 0;
     ia[0] = im[0] = 0;
     for (std::size_t x = 0; x < W1 - 1; ++x) {
-      ra += static_cast<std::uint32_t>(static_cast<double>(ar[x]) * kFixed + 0.5);
-      rm += mr[x] > 0.0f ? 1u : 0u;
+      const float v = dr[x] > 0.0f ? dr[x] : 0.0f;
+      ra += static_cast<std::uint32_t>(static_cast<double>(v) * kFixed + 0.5);
+      rm += dr[x] > 0.0f ? 1u : 0u;
       ia[x + 1] = pa[x + 1] + ra;
       im[x + 1] = pm[x + 1] + rm;
     }
@@ -425,8 +450,14 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     gm[i] = v ? 1.0f : 0.0f;
   }
   // The unguided box estimate over fill_radius (holes the guided window cannot reach) comes from
-  // integral images of (depth x validity, validity), read only at holes.
-  integrals(ga, gm, w, h, s);
+  // integral images of (depth x validity, validity), read only at holes: built when the box
+  // filter needs them, else only when the first such hole is met (often none is).
+  bool have_integrals = false;
+  auto need_integrals = [&] {
+    if (have_integrals) return;
+    integrals(d, w, h, s);
+    have_integrals = true;
+  };
 
   // Normalised convolution: filter (depth x validity, validity) together, divide. Each filter is
   // linear in its source for a fixed guide, so the ratio is the guide-weighted mean over valid
@@ -468,6 +499,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       break;
     }
     default:  // box over radius r, from the integral images
+      need_integrals();
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
           double sa = 0, sm = 0;
@@ -493,6 +525,10 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   const auto min_support = static_cast<float>(config_.min_support);
   const auto sp_abs = static_cast<float>(config_.spread_abs);
   const auto sp_rel = static_cast<float>(config_.spread_rel);
+  const float* const wmax = s.mx.data();
+  const float* const wmin = s.mn.data();
+  float* const res = result.data();
+  std::uint8_t* const fm = fill_mask.data();
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * W;
     for (int x = 0; x < w; ++x) {
@@ -503,19 +539,20 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       if (z > 0.0f) {
         const float dz = z - 0.4f;
         const float lim = smooth_k * (0.0012f + 0.0019f * dz * dz);
-        result[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
-      } else if (s.mx[i] > 0.0f) {
+        res[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
+      } else if (wmax[i] > 0.0f) {
         float fill = 0.0f;
         if (wsum >= min_support && est > 0.0f) {
           fill = est;
         } else {
           double sa = 0, sm = 0;
+          need_integrals();
           const int area = box_sums(s, w, h, x, y, fr, sa, sm);
           if (sm >= static_cast<double>(min_support) * area) fill = static_cast<float>(sa / sm);
         }
-        if (fill > 0.0f && s.mx[i] - s.mn[i] < sp_abs + sp_rel * fill * fill) {
-          result[i] = fill;
-          fill_mask[i] = 1;
+        if (fill > 0.0f && wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
+          res[i] = fill;
+          fm[i] = 1;
         }
       }
     }
@@ -575,6 +612,85 @@ DepthStageResult DepthStage::process_crop(const DepthImage& depth, const RgbImag
   return r;
 }
 
+namespace {
+#if defined(__SSE2__)
+/// Four consecutive Point3f (12 floats) at p as x, y, z vectors.
+inline void load_xyz(const Point3f* p, __m128& X, __m128& Y, __m128& Z) {
+  const float* f = reinterpret_cast<const float*>(p);
+  const __m128 a0 = _mm_loadu_ps(f), a1 = _mm_loadu_ps(f + 4), a2 = _mm_loadu_ps(f + 8);
+  const __m128 tx = _mm_shuffle_ps(a1, a2, _MM_SHUFFLE(1, 1, 2, 2));
+  X = _mm_shuffle_ps(a0, tx, _MM_SHUFFLE(2, 0, 3, 0));
+  const __m128 t1 = _mm_shuffle_ps(a0, a1, _MM_SHUFFLE(0, 0, 1, 1));
+  const __m128 t2 = _mm_shuffle_ps(a1, a2, _MM_SHUFFLE(2, 2, 3, 3));
+  Y = _mm_shuffle_ps(t1, t2, _MM_SHUFFLE(2, 0, 2, 0));
+  const __m128 t3 = _mm_shuffle_ps(a0, a1, _MM_SHUFFLE(1, 1, 2, 2));
+  Z = _mm_shuffle_ps(t3, a2, _MM_SHUFFLE(3, 0, 2, 0));
+}
+inline void store_xyz(float* f, __m128 X, __m128 Y, __m128 Z) {
+  const __m128 o0 = _mm_shuffle_ps(_mm_shuffle_ps(X, Y, _MM_SHUFFLE(0, 0, 0, 0)),
+                                   _mm_shuffle_ps(Z, X, _MM_SHUFFLE(1, 1, 0, 0)),
+                                   _MM_SHUFFLE(2, 0, 2, 0));
+  const __m128 o1 = _mm_shuffle_ps(_mm_shuffle_ps(Y, Z, _MM_SHUFFLE(1, 1, 1, 1)),
+                                   _mm_shuffle_ps(X, Y, _MM_SHUFFLE(2, 2, 2, 2)),
+                                   _MM_SHUFFLE(2, 0, 2, 0));
+  const __m128 o2 = _mm_shuffle_ps(_mm_shuffle_ps(Z, X, _MM_SHUFFLE(3, 3, 2, 2)),
+                                   _mm_shuffle_ps(Y, Z, _MM_SHUFFLE(3, 3, 3, 3)),
+                                   _MM_SHUFFLE(2, 0, 2, 0));
+  _mm_storeu_ps(f, o0);
+  _mm_storeu_ps(f + 4, o1);
+  _mm_storeu_ps(f + 8, o2);
+}
+inline __m128 blend(__m128 mask, __m128 a, __m128 b) {
+  return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b));
+}
+/// compute_normals' per-pixel rule on the four interior pixels c[0..3] (neighbours at +-R along
+/// x, +-RW along y all inside the image), written to out (12 floats; NaN where no normal).
+inline void normals4(const Point3f* c, std::ptrdiff_t R, std::ptrdiff_t RW, float* out) {
+  __m128 cx, cy, cz, lx, ly, lz, hx, hy, hz, ux, uy, uz, dx, dy, dz;
+  load_xyz(c, cx, cy, cz);
+  const __m128 zero = _mm_setzero_ps();
+  const __m128 valid = _mm_cmpgt_ps(cz, zero);
+  if (_mm_movemask_ps(valid) == 0) return;  // out already NaN
+  load_xyz(c - R, lx, ly, lz);
+  load_xyz(c + R, hx, hy, hz);
+  load_xyz(c - RW, ux, uy, uz);
+  load_xyz(c + RW, dx, dy, dz);
+  const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  const __m128 d0 = _mm_sub_ps(cz, _mm_set1_ps(0.4f));
+  // 4 * (0.0012 + 0.0019 * dz * dz) + 0.01, evaluated left to right as in normal_at.
+  const __m128 lim = _mm_add_ps(
+      _mm_mul_ps(_mm_set1_ps(4.0f),
+                 _mm_add_ps(_mm_set1_ps(0.0012f),
+                            _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(0.0019f), d0), d0))),
+      _mm_set1_ps(0.01f));
+  auto near = [&](__m128 z) { return _mm_cmplt_ps(_mm_and_ps(_mm_sub_ps(z, cz), absmask), lim); };
+  const __m128 cxl = near(lz), cxh = near(hz), cyl = near(uz), cyh = near(dz);
+  __m128 ok = _mm_and_ps(valid, _mm_and_ps(_mm_or_ps(cxl, cxh), _mm_or_ps(cyl, cyh)));
+  const __m128 tx0 = _mm_sub_ps(blend(cxh, hx, cx), blend(cxl, lx, cx));
+  const __m128 tx1 = _mm_sub_ps(blend(cxh, hy, cy), blend(cxl, ly, cy));
+  const __m128 tx2 = _mm_sub_ps(blend(cxh, hz, cz), blend(cxl, lz, cz));
+  const __m128 ty0 = _mm_sub_ps(blend(cyh, dx, cx), blend(cyl, ux, cx));
+  const __m128 ty1 = _mm_sub_ps(blend(cyh, dy, cy), blend(cyl, uy, cy));
+  const __m128 ty2 = _mm_sub_ps(blend(cyh, dz, cz), blend(cyl, uz, cz));
+  const __m128 nx = _mm_sub_ps(_mm_mul_ps(ty1, tx2), _mm_mul_ps(ty2, tx1));
+  const __m128 ny = _mm_sub_ps(_mm_mul_ps(ty2, tx0), _mm_mul_ps(ty0, tx2));
+  const __m128 nz = _mm_sub_ps(_mm_mul_ps(ty0, tx1), _mm_mul_ps(ty1, tx0));
+  const __m128 len2 =
+      _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, nx), _mm_mul_ps(ny, ny)), _mm_mul_ps(nz, nz));
+  ok = _mm_and_ps(ok, _mm_cmpgt_ps(len2, _mm_set1_ps(1e-24f)));
+  if (_mm_movemask_ps(ok) == 0) return;
+  __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), _mm_sqrt_ps(len2));
+  const __m128 facing =
+      _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, cx), _mm_mul_ps(ny, cy)), _mm_mul_ps(nz, cz));
+  const __m128 flip = _mm_and_ps(_mm_cmpgt_ps(facing, zero), _mm_set1_ps(-0.0f));
+  inv = _mm_xor_ps(inv, flip);
+  const __m128 nan = _mm_set1_ps(kNaN);
+  store_xyz(out, blend(ok, _mm_mul_ps(nx, inv), nan), blend(ok, _mm_mul_ps(ny, inv), nan),
+            blend(ok, _mm_mul_ps(nz, inv), nan));
+}
+#endif
+}  // namespace
+
 NormalImage compute_normals(const Cloud& cloud, int radius) {
   const int w = cloud.width(), h = cloud.height();
   std::vector<Point3f> n(cloud.size(), Point3f{kNaN, kNaN, kNaN});
@@ -612,7 +728,24 @@ NormalImage compute_normals(const Cloud& cloud, int radius) {
     const bool has_u = y - radius >= 0, has_d = y + radius < h;
     const Point3f* row = p + y * W;
     Point3f* out = n.data() + y * W;
-    for (int x = 0; x < w; ++x) {
+    int x = 0;
+#if defined(__SSE2__)
+    // Interior rows: four pixels at a time, the same operations in the same order per lane as
+    // normal_at (bit-identical results), then the scalar code for the rest of the row.
+    if (has_u && has_d && radius >= 0) {
+      for (x = radius; x + 3 + radius < w; x += 4) {
+        normals4(row + x, R, RW, reinterpret_cast<float*>(out + x));
+      }
+      for (int xs = 0; xs < radius && xs < w; ++xs) {
+        const Point3f& c = row[xs];
+        if (!(c.z > 0.0f)) continue;
+        const Point3f* cp = row + xs;
+        normal_at(c, xs - radius >= 0 ? cp - R : nullptr, xs + radius < w ? cp + R : nullptr,
+                  cp - RW, cp + RW, out[xs]);
+      }
+    }
+#endif
+    for (; x < w; ++x) {
       const Point3f& c = row[x];
       if (!(c.z > 0.0f)) continue;  // NaN or no point
       const Point3f* cp = row + x;
@@ -657,14 +790,33 @@ std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& no
     const float dot = n.x() * nx[i] + n.y() * ny[i] + n.z() * nz[i];
     return std::abs(dist) < tol[i] && dot > cos_max;
   };
-  // Candidates are scored on every second sample (every 8th pixel in x and y), branch-free.
+  // Candidates are scored on every second sample (every 8th pixel in x and y), branch-free, on
+  // a contiguous copy of those samples (the loop vectorises; a strided one did not).
+  const std::size_t count_even = (count_all + 1) / 2;
+  std::vector<float> even(7 * count_even);
+  float* const ex = even.data();
+  float* const ey = ex + count_even;
+  float* const ez = ey + count_even;
+  float* const enx = ez + count_even;
+  float* const eny = enx + count_even;
+  float* const enz = eny + count_even;
+  float* const etol = enz + count_even;
+  for (std::size_t i = 0, k = 0; i < count_all; i += 2, ++k) {
+    ex[k] = px[i];
+    ey[k] = py[i];
+    ez[k] = pz[i];
+    enx[k] = nx[i];
+    eny[k] = ny[i];
+    enz[k] = nz[i];
+    etol[k] = tol[i];
+  }
   auto score = [&](const Eigen::Vector3f& n, float off) {
     int count = 0;
     const float a = n.x(), b = n.y(), c = n.z();
-    for (std::size_t i = 0; i < count_all; i += 2) {
-      const float dist = a * px[i] + b * py[i] + c * pz[i] + off;
-      const float dot = a * nx[i] + b * ny[i] + c * nz[i];
-      count += static_cast<int>(std::abs(dist) < tol[i]) & static_cast<int>(dot > cos_max);
+    for (std::size_t k = 0; k < count_even; ++k) {
+      const float dist = a * ex[k] + b * ey[k] + c * ez[k] + off;
+      const float dot = a * enx[k] + b * eny[k] + c * enz[k];
+      count += static_cast<int>(std::abs(dist) < etol[k]) & static_cast<int>(dot > cos_max);
     }
     return static_cast<std::size_t>(count) * 2;
   };
