@@ -103,12 +103,19 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
                    -std::numeric_limits<float>::infinity()};
   };
   std::vector<Sum> sums;
+  // A run of one label along a row is accumulated in a local Sum (copied from and back to sums
+  // at the run's ends): the same additions in the same order, no load and store per pixel.
   for (int y = 0; y < labels.height(); ++y) {
     const std::uint16_t* row = labels.row(y);
     const Point3f* prow = cloud.row(y);
-    for (int x = 0; x < labels.width(); ++x) {
+    const int w = labels.width();
+    int x = 0;
+    while (x < w) {
       const std::uint16_t l = row[x];
-      if (l == 0) continue;
+      if (l == 0) {
+        ++x;
+        continue;
+      }
       std::uint32_t k = index[l];
       if (k == kAbsent) {
         k = index[l] = static_cast<std::uint32_t>(out.size());
@@ -119,25 +126,29 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
         out.push_back(r);
         sums.emplace_back();
       }
-      Region& r = out[k];
-      ++r.pixels;
-      r.x0 = std::min(r.x0, x);
-      r.x1 = std::max(r.x1, x);
-      r.y1 = y;
-      const Point3f& p = prow[x];
-      if (p.valid()) {
-        Sum& s = sums[k];
-        s.x += p.x;
-        s.y += p.y;
-        s.z += p.z;
-        ++s.n;
-        s.lo[0] = std::min(s.lo[0], p.x);
-        s.lo[1] = std::min(s.lo[1], p.y);
-        s.lo[2] = std::min(s.lo[2], p.z);
-        s.hi[0] = std::max(s.hi[0], p.x);
-        s.hi[1] = std::max(s.hi[1], p.y);
-        s.hi[2] = std::max(s.hi[2], p.z);
+      const int x_begin = x;
+      Sum s = sums[k];
+      for (; x < w && row[x] == l; ++x) {
+        const Point3f& p = prow[x];
+        if (p.valid()) {
+          s.x += p.x;
+          s.y += p.y;
+          s.z += p.z;
+          ++s.n;
+          s.lo[0] = std::min(s.lo[0], p.x);
+          s.lo[1] = std::min(s.lo[1], p.y);
+          s.lo[2] = std::min(s.lo[2], p.z);
+          s.hi[0] = std::max(s.hi[0], p.x);
+          s.hi[1] = std::max(s.hi[1], p.y);
+          s.hi[2] = std::max(s.hi[2], p.z);
+        }
       }
+      sums[k] = s;
+      Region& r = out[k];
+      r.pixels += static_cast<std::size_t>(x - x_begin);
+      r.x0 = std::min(r.x0, x_begin);
+      r.x1 = std::max(r.x1, x - 1);
+      r.y1 = y;
     }
   }
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -193,7 +204,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // 1. The dominant plane: pixels on it (distance and normal) in large connected pieces.
   std::vector<std::uint8_t> on_plane(n, 0);
   std::vector<std::uint8_t> usable(n, 0);
-  for (std::size_t i = 0; i < n; ++i) usable[i] = P[i].valid() && has_normal(i) ? 1 : 0;
+  if (N != nullptr) {
+    for (std::size_t i = 0; i < n; ++i) {
+      usable[i] = static_cast<std::uint8_t>(P[i].valid() & N[i].valid());
+    }
+  }
   std::optional<PlaneFit> plane;
   if (d.plane) {
     plane = d.plane;
@@ -368,6 +383,37 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   };
   std::vector<Acc> acc;
   std::vector<std::uint8_t> patch_plane;
+  // The sums of the current run of pixels of one patch are kept in locals (loaded from and
+  // stored back to acc when the patch changes): the same additions in the same order as
+  // accumulating in acc directly, without a load and store per sum and pixel.
+  std::uint32_t cur = kNone;
+  std::size_t c_pixels = 0;
+  double c_sp0 = 0, c_sp1 = 0, c_sp2 = 0, c_sn0 = 0, c_sn1 = 0, c_sn2 = 0;
+  double c_spp0 = 0, c_spp1 = 0, c_spp2 = 0, c_spp3 = 0, c_spp4 = 0, c_spp5 = 0;
+  float c_lo0 = 0, c_lo1 = 0, c_lo2 = 0, c_hi0 = 0, c_hi1 = 0, c_hi2 = 0;
+  auto store_run = [&] {
+    if (cur == kNone) return;
+    Acc& s = acc[cur];
+    s.pixels = c_pixels;
+    s.sp[0] = c_sp0;
+    s.sp[1] = c_sp1;
+    s.sp[2] = c_sp2;
+    s.sn[0] = c_sn0;
+    s.sn[1] = c_sn1;
+    s.sn[2] = c_sn2;
+    s.spp[0] = c_spp0;
+    s.spp[1] = c_spp1;
+    s.spp[2] = c_spp2;
+    s.spp[3] = c_spp3;
+    s.spp[4] = c_spp4;
+    s.spp[5] = c_spp5;
+    s.lo[0] = c_lo0;
+    s.lo[1] = c_lo1;
+    s.lo[2] = c_lo2;
+    s.hi[0] = c_hi0;
+    s.hi[1] = c_hi1;
+    s.hi[2] = c_hi2;
+  };
   for (std::size_t i = 0; i < n; ++i) {
     if (!usable[i]) continue;
     const std::uint32_t r = parent[i];
@@ -380,28 +426,52 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       p = patch[r];
     }
     patch[i] = p;
-    Acc& s = acc[p];
+    if (p != cur) {
+      store_run();
+      cur = p;
+      const Acc& s = acc[p];
+      c_pixels = s.pixels;
+      c_sp0 = s.sp[0];
+      c_sp1 = s.sp[1];
+      c_sp2 = s.sp[2];
+      c_sn0 = s.sn[0];
+      c_sn1 = s.sn[1];
+      c_sn2 = s.sn[2];
+      c_spp0 = s.spp[0];
+      c_spp1 = s.spp[1];
+      c_spp2 = s.spp[2];
+      c_spp3 = s.spp[3];
+      c_spp4 = s.spp[4];
+      c_spp5 = s.spp[5];
+      c_lo0 = s.lo[0];
+      c_lo1 = s.lo[1];
+      c_lo2 = s.lo[2];
+      c_hi0 = s.hi[0];
+      c_hi1 = s.hi[1];
+      c_hi2 = s.hi[2];
+    }
     const double px = P[i].x, py = P[i].y, pz = P[i].z;
-    ++s.pixels;
-    s.sp[0] += px;
-    s.sp[1] += py;
-    s.sp[2] += pz;
-    s.sn[0] += N[i].x;
-    s.sn[1] += N[i].y;
-    s.sn[2] += N[i].z;
-    s.spp[0] += px * px;
-    s.spp[1] += px * py;
-    s.spp[2] += px * pz;
-    s.spp[3] += py * py;
-    s.spp[4] += py * pz;
-    s.spp[5] += pz * pz;
-    s.lo[0] = std::min(s.lo[0], P[i].x);
-    s.lo[1] = std::min(s.lo[1], P[i].y);
-    s.lo[2] = std::min(s.lo[2], P[i].z);
-    s.hi[0] = std::max(s.hi[0], P[i].x);
-    s.hi[1] = std::max(s.hi[1], P[i].y);
-    s.hi[2] = std::max(s.hi[2], P[i].z);
+    ++c_pixels;
+    c_sp0 += px;
+    c_sp1 += py;
+    c_sp2 += pz;
+    c_sn0 += N[i].x;
+    c_sn1 += N[i].y;
+    c_sn2 += N[i].z;
+    c_spp0 += px * px;
+    c_spp1 += px * py;
+    c_spp2 += px * pz;
+    c_spp3 += py * py;
+    c_spp4 += py * pz;
+    c_spp5 += pz * pz;
+    c_lo0 = std::min(c_lo0, P[i].x);
+    c_lo1 = std::min(c_lo1, P[i].y);
+    c_lo2 = std::min(c_lo2, P[i].z);
+    c_hi0 = std::max(c_hi0, P[i].x);
+    c_hi1 = std::max(c_hi1, P[i].y);
+    c_hi2 = std::max(c_hi2, P[i].z);
   }
+  store_run();
   const std::size_t np = acc.size();
   std::vector<PatchStats> stats(np);
   for (std::size_t p = 0; p < np; ++p) {
@@ -820,6 +890,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       for (int x = 0; x < w; ++x) {
         const std::size_t i = at(x, y);
         const std::uint16_t l = labels[i];
+        // Inside a region (right and lower neighbours the same label): no boundary pair, no
+        // bridge, no box update; everything below would do nothing.
+        if (x + 1 < w && y + 1 < h && labels[i + 1] == l &&
+            labels[i + static_cast<std::size_t>(w)] == l) {
+          continue;
+        }
         if (x + 1 < w && labels[i + 1] != l) {
           extend(l, x, y);
           extend(labels[i + 1], x + 1, y);
