@@ -452,6 +452,10 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   // The unguided box estimate over fill_radius (holes the guided window cannot reach) comes from
   // integral images of (depth x validity, validity), read only at holes: built when the box
   // filter needs them, else only when the first such hole is met (often none is).
+  // Their buffers are reserved at once all the same: thread-local scratch that lives across
+  // frames (allocated lazily, it let the heap top be trimmed and re-faulted on every frame).
+  ensure(s.ia, (W + 1) * (static_cast<std::size_t>(h) + 1));
+  ensure(s.im, (W + 1) * (static_cast<std::size_t>(h) + 1));
   bool have_integrals = false;
   auto need_integrals = [&] {
     if (have_integrals) return;
