@@ -93,6 +93,14 @@ double contact_tolerance(const Scene& scene, RegionId a, RegionId b) {
   return 0.01 + 3.0 * kinect_sigma_z(z);
 }
 
+double surface_distance(const Scene& scene, RegionId /*a*/, RegionId b, const PairFeatures& f) {
+  const double sampled = feature(f, PairFeature::kMinDistance);
+  if (!scene.region(b).is_plane()) return sampled;
+  const double h = std::max(0.0, static_cast<double>(feature(f, PairFeature::kHorizontalGap)));
+  const double v = std::max(0.0, static_cast<double>(feature(f, PairFeature::kVerticalGap)));
+  return std::min(sampled, std::hypot(h, v));
+}
+
 bool is_stable(const SceneRegion& region) {
   if (region.is_plane()) return true;
   if (region.base.empty()) return false;

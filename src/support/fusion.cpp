@@ -30,7 +30,7 @@ std::array<bool, 4> FusedSupportClassifier::vetoed(RegionId a, RegionId b,
   if (!config_.veto) return v;
   const Scene& scene = geometric_.scene();
   const double tol = contact_tolerance(scene, a, b);
-  if (feature(f, PairFeature::kMinDistance) > tol + config_.veto_distance) {
+  if (surface_distance(scene, a, b, f) > tol + config_.veto_distance) {
     v[class_index(SupportType::kBelow)] = true;
     v[class_index(SupportType::kSide)] = true;
     v[class_index(SupportType::kContain)] = true;

@@ -68,6 +68,15 @@ inline constexpr float kNoBoundaryDepth = 0.5F;
 /// Kinect axial noise sigmas at the pair's mean depth (kinect_sigma_z).
 [[nodiscard]] double contact_tolerance(const Scene& scene, RegionId a, RegionId b);
 
+/// How far apart the surfaces of A and B are (metres), for contact tests: the `min_distance`
+/// feature of `f` (= pair_features(scene, a, b)), except against a plane B. A plane's sample is
+/// SceneConfig::max_points points spread over the whole plane (on a synthetic table a few cm
+/// apart), so the distance to the nearest sample says little about a contact with it; then the
+/// smaller of that and the distance of A's footprint to the plane's footprint combined with A's
+/// bottom above the plane's top: sqrt(horizontal_gap^2 + max(vertical_gap, 0)^2).
+[[nodiscard]] double surface_distance(const Scene& scene, RegionId a, RegionId b,
+                                      const PairFeatures& f);
+
 /// Whether a region is stable on its own: its centroid's (x, y) lies within the stability
 /// tolerance (1 cm) of its base polygon. Planes are stable.
 [[nodiscard]] bool is_stable(const SceneRegion& region);

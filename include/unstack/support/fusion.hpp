@@ -28,8 +28,9 @@ struct FusionConfig {
   double geometric_floor = 0.1;
   bool veto = true;
   double veto_factor = 0.0;
-  /// Veto thresholds: no support at all when the samples are farther apart than this (metres,
-  /// beyond the contact tolerance) ...
+  /// Veto thresholds: no support at all when the surfaces are farther apart than this (metres,
+  /// beyond the contact tolerance; support::surface_distance: the samples, or for a plane its
+  /// extent) ...
   double veto_distance = 0.05;
   /// ... no "below" when A's bottom is more than this below B's top (metres) ...
   double veto_sunk = 0.05;

@@ -167,6 +167,45 @@ TEST(SupportFusion, NoContainmentOfAnObjectWiderThanTheContainer) {
   EXPECT_THROW(FusedSupportClassifier(learned, geo, bad), std::invalid_argument);
 }
 
+// A plane's sample is spread over the whole plane, so the nearest table sample may lie far from
+// an object standing on the table (here the table is sampled as sparsely as a synthetic table's
+// 160 points over ~80,000 pixels). The no-contact veto measures the distance to the plane's extent
+// instead: the box on the table keeps a learned "below"; a box floating 15 cm above the table is
+// still vetoed; between two objects the sample distance is used as before.
+TEST(SupportFusion, NoContactVetoMeasuresAPlaneByItsExtentNotItsSparseSample) {
+  ToyWorld w;
+  w.box(2, {0.20, 0.10, 0}, {0.24, 0.14, 0.04})          // a small box on the table
+      .box(3, {-0.25, 0.0, 0.15}, {-0.20, 0.05, 0.20})  // a box floating above it
+      .box(4, {0.0, -0.1, 0}, {0.1, 0.0, 0.1})
+      .box(5, {0.02, -0.08, 0.1}, {0.08, -0.02, 0.14});  // a box on box 4
+  SceneConfig sparse;
+  sparse.max_points = 20;
+  const Scene s = w.scene(sparse);
+  const RegionId table = 0, small = 1, floating = 2, lower = 3, upper = 4;
+  ASSERT_TRUE(s.region(table).is_plane());
+  const PairFeatures f = pair_features(s, small, table);
+  const double tol = contact_tolerance(s, small, table);
+  const FusionConfig defaults;
+  // The artefact: no table sample near the box.
+  ASSERT_GT(feature(f, PairFeature::kMinDistance), tol + defaults.veto_distance);
+  EXPECT_LT(surface_distance(s, small, table, f), 0.01);
+  const PairFeatures ff = pair_features(s, floating, table);
+  EXPECT_NEAR(surface_distance(s, floating, table, ff), 0.15, 0.01);
+  const PairFeatures fu = pair_features(s, upper, lower);
+  EXPECT_EQ(surface_distance(s, upper, lower, fu), feature(fu, PairFeature::kMinDistance));
+
+  StubLearned learned;
+  learned.answers[{small, table}] = {0.9, 0.0, 0.0, 0.1};
+  learned.answers[{floating, table}] = {0.9, 0.0, 0.0, 0.1};
+  GeometricSupportModel geo(s);
+  FusedSupportClassifier fused(learned, geo);
+  EXPECT_FALSE(fused.vetoed(small, table, f)[class_index(SupportType::kBelow)]);
+  EXPECT_EQ(fused.classify(small, table).type, SupportType::kBelow);
+  const auto vf = fused.vetoed(floating, table, ff);
+  EXPECT_TRUE(vf[0] && vf[1] && vf[2]);
+  EXPECT_EQ(fused.classify(floating, table).type, SupportType::kNone);
+}
+
 // A learned model's raw outputs through FunctionPairClassifier and normalised().
 TEST(SupportFusion, FunctionAdapterAndNormalisation) {
   EXPECT_EQ(normalised({2, 1, 1, 0}), (SupportDistribution{0.5, 0.25, 0.25, 0}));
