@@ -59,6 +59,7 @@ struct EvalCliOptions {
   bool segmented = true;
   bool scaling = false;
   std::string json;
+  std::string errors;  ///< JSON lines: every wrong object and order, with what the models said
 };
 
 /// Levenshtein distance between two orders.
@@ -123,6 +124,14 @@ struct Sample {
   std::set<int> truth_objects;     ///< every ground-truth object of the frame (regions or not)
   plan::TruthFunction truth;       ///< how supporter supports supported (object ids)
   std::vector<std::pair<int, std::vector<int>>> targets;  ///< target object, expected order
+  std::string name;                ///< frame name (synth:SEED:KIND, OSD scene) for --errors
+  std::string regions;             ///< "ground-truth" or "segmented", for --errors
+  /// Segmented samples: per region, the share of its pixels on its object (1 for ground truth).
+  std::vector<double> purity;
+  /// Per ground-truth object, its pixels (for the share a region covers), when known.
+  std::map<int, std::size_t> object_pixels;
+  /// Segmented samples with --errors: per ground-truth object, the regions holding its pixels.
+  std::map<int, nlohmann::ordered_json> overlaps;
 };
 
 /// What the classifiers of a run share: the classifier's name and the learned networks.
@@ -130,6 +139,7 @@ struct EvalModels {
   std::string name;  ///< geometric, learned, fused or truth
   std::optional<classify::LearnedSupportModel> support;
   std::optional<classify::StructureClassifier> structure;
+  std::ofstream* errors = nullptr;  ///< --errors, or null
 };
 
 /// One classifier over one sample's scene: the support model of that name (the pipeline's,
@@ -143,6 +153,15 @@ class SampleClassifier {
       model_.emplace(s.scene, classify::parse_support_model(models.name),
                      models.support ? &*models.support : nullptr);
     }
+  }
+  /// The model's distribution for (a, b) (not for the truth classifier).
+  [[nodiscard]] support::SupportDistribution model_distribution(RegionId a, RegionId b) {
+    return model_->classifier().distribution(a, b);
+  }
+  /// A geometric model over `scene` (the sample's), kept for --errors.
+  [[nodiscard]] support::GeometricSupportModel& geometric(const support::Scene& scene) {
+    if (!geometric_) geometric_.emplace(scene);
+    return *geometric_;
   }
   [[nodiscard]] support::PairClassifier& get() {
     return truth_ ? static_cast<support::PairClassifier&>(*truth_) : model_->classifier();
@@ -165,7 +184,96 @@ class SampleClassifier {
  private:
   std::optional<plan::TruthClassifier> truth_;
   std::optional<classify::SceneSupportModel> model_;
+  std::optional<support::GeometricSupportModel> geometric_;
 };
+
+/// One pair (a, b) as the models see it, for --errors.
+nlohmann::ordered_json pair_json(const Sample& s, const EvalModels& models, RegionId a, RegionId b,
+                                 SampleClassifier& cls) {
+  const auto dist = [](const support::SupportDistribution& p) {
+    return std::vector<double>{std::round(p[0] * 1000) / 1000, std::round(p[1] * 1000) / 1000,
+                               std::round(p[2] * 1000) / 1000, std::round(p[3] * 1000) / 1000};
+  };
+  const support::SceneRegion& B = s.scene.region(b);
+  nlohmann::ordered_json j{{"label", B.label},
+                           {"object", s.objects[b]},
+                           {"purity", b < s.purity.size() ? s.purity[b] : 1.0},
+                           {"pixels", B.pixels},
+                           {"plane", B.is_plane()},
+                           {"structure", support::to_string(B.structure)},
+                           {"score", cls.support_score(a, b).probability},
+                           {"type", support::to_string(cls.support_score(a, b).type)}};
+  if (models.name != "truth") {
+    j["model"] = dist(cls.model_distribution(a, b));
+    support::GeometricSupportModel& g = cls.geometric(s.scene);
+    j["geometric"] = dist(g.distribution(a, b));
+    j["rests_on"] = g.rests_on(a, b);
+    if (models.support) {
+      j["learned"] = dist(support::normalised(
+          models.support->outputs(support::pair_features(s.scene, a, b))));
+    }
+  }
+  const support::PairFeatures f = support::pair_features(s.scene, a, b);
+  nlohmann::ordered_json fj;
+  for (const support::PairFeature k :
+       {support::PairFeature::kVerticalGap, support::PairFeature::kHorizontalSupportShare,
+        support::PairFeature::kMinDistance, support::PairFeature::kContainment,
+        support::PairFeature::kContactHeight, support::PairFeature::kComOverBTop,
+        support::PairFeature::kBoundaryRatio, support::PairFeature::kDepthBoundarySigned}) {
+    fj[std::string(support::pair_feature_names()[static_cast<std::size_t>(k)])] =
+        std::round(support::feature(f, k) * 1000) / 1000;
+  }
+  j["features"] = fj;
+  return j;
+}
+
+/// A wrong object of the per-object protocol, for --errors: its region, the truth, the predicted
+/// supporter and the best region of a true supporter, each with what the models said.
+void write_object_error(const Sample& s, const EvalModels& models, int x, RegionId a,
+                        std::optional<RegionId> best, support::PairResult best_score,
+                        SampleClassifier& cls) {
+  const support::SceneRegion& A = s.scene.region(a);
+  nlohmann::ordered_json e{{"kind", "object"}, {"frame", s.name}, {"regions", s.regions},
+                           {"object", x}, {"label", A.label},
+                           {"purity", a < s.purity.size() ? s.purity[a] : 1.0},
+                           {"pixels", A.pixels},
+                           {"bottom", std::round(A.bottom * 1000) / 1000},
+                           {"top", std::round(A.top * 1000) / 1000}};
+  if (const auto it = s.object_pixels.find(x); it != s.object_pixels.end() && it->second) {
+    e["covers"] = static_cast<double>(A.pixels) * (a < s.purity.size() ? s.purity[a] : 1.0) /
+                  static_cast<double>(it->second);
+  }
+  nlohmann::ordered_json truth = nlohmann::ordered_json::array();
+  std::set<int> supporters;
+  for (const int y : s.truth_objects) {
+    if (y == x) continue;
+    const SupportType t = s.truth(x, y);
+    if (t == SupportType::kNone) continue;
+    supporters.insert(y);
+    bool has_region = false;
+    for (RegionId i = 0; i < s.scene.size(); ++i) has_region = has_region || s.objects[i] == y;
+    truth.push_back({{"object", y}, {"type", support::to_string(t)}, {"has_region", has_region}});
+  }
+  e["truth"] = truth;
+  if (best) {
+    e["predicted"] = pair_json(s, models, a, *best, cls);
+  } else {
+    e["predicted"] = nullptr;
+  }
+  (void)best_score;
+  std::optional<RegionId> right;
+  double right_score = -1;
+  for (RegionId b = 0; b < s.scene.size(); ++b) {
+    if (b == a || !supporters.count(s.objects[b])) continue;
+    const double p = cls.support_score(a, b).probability;
+    if (p > right_score) {
+      right_score = p;
+      right = b;
+    }
+  }
+  if (right) e["best_true"] = pair_json(s, models, a, *right, cls);
+  *models.errors << e.dump() << "\n";
+}
 
 /// Scores one sample into `cell`: every ordered pair (a, b) with a taking part and b any other
 /// region matched to a different object; then every target's plan.
@@ -176,7 +284,18 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
     if (!plan::takes_part(s.scene.region(a)) || s.objects[a] == 0) continue;
     for (RegionId b = 0; b < n; ++b) {
       if (a == b || s.objects[b] == 0 || s.objects[a] == s.objects[b]) continue;
-      cell.add_pair(s.truth(s.objects[a], s.objects[b]), cls.get().classify(a, b).type);
+      const SupportType truth = s.truth(s.objects[a], s.objects[b]);
+      const SupportType got = cls.get().classify(a, b).type;
+      cell.add_pair(truth, got);
+      if (models.errors && (truth != SupportType::kNone || got != SupportType::kNone)) {
+        nlohmann::ordered_json e{{"kind", "pair"}, {"frame", s.name}, {"regions", s.regions},
+                                 {"a_object", s.objects[a]}, {"a_label", s.scene.region(a).label},
+                                 {"a_purity", a < s.purity.size() ? s.purity[a] : 1.0},
+                                 {"truth", support::to_string(truth)},
+                                 {"got", support::to_string(got)}};
+        e["b"] = pair_json(s, models, a, b, cls);
+        *models.errors << e.dump() << "\n";
+      }
     }
   }
   // The largest region of an object that takes part in planning.
@@ -202,7 +321,19 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
     if (!supported) continue;
     ++cell.support_objects;
     const auto a = largest_region(x);
-    if (!a) continue;
+    if (!a) {
+      if (models.errors) {
+        *models.errors << nlohmann::ordered_json{{"kind", "object"}, {"frame", s.name},
+                                                 {"regions", s.regions}, {"object", x},
+                                                 {"label", nullptr},
+                                                 {"overlaps", s.overlaps.count(x)
+                                                                  ? s.overlaps.at(x)
+                                                                  : nlohmann::ordered_json()}}
+                              .dump()
+                       << "\n";
+      }
+      continue;
+    }
     std::optional<RegionId> best;
     support::PairResult best_score{SupportType::kNone, -1.0};
     for (RegionId b = 0; b < n; ++b) {
@@ -213,10 +344,13 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
         best_score = r;
       }
     }
+    const SupportType truth =
+        best && s.objects[*best] != 0 ? s.truth(x, s.objects[*best]) : SupportType::kNone;
+    const bool right = truth != SupportType::kNone && truth == best_score.type;
+    if (models.errors && !right) write_object_error(s, models, x, *a, best, best_score, cls);
     if (!best || s.objects[*best] == 0) continue;
-    const SupportType truth = s.truth(x, s.objects[*best]);
     cell.supporter_right += truth != SupportType::kNone;
-    cell.supporter_type_right += truth != SupportType::kNone && truth == best_score.type;
+    cell.supporter_type_right += right;
   }
   for (const auto& [target_object, expected] : s.targets) {
     // The target region: the largest region of that object.
@@ -242,6 +376,26 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
     SampleClassifier c2(models, s);
     const plan::FramePlan ap = plan::plan_scene(s.scene, s.scene.region(*t).label, c2.get(), opt);
     const std::vector<int> got = to_objects(hp);
+    if (models.errors && got != expected) {
+      nlohmann::ordered_json e{{"kind", "order"}, {"frame", s.name}, {"regions", s.regions},
+                               {"target", target_object}, {"expected", expected}, {"got", got}};
+      nlohmann::ordered_json rel = nlohmann::ordered_json::array();
+      for (const plan::PairQuery& q : hp.queries) {
+        if (q.type == SupportType::kNone) continue;
+        const auto ia = s.scene.index_of_label(q.supported);
+        const auto ib = s.scene.index_of_label(q.supporter);
+        rel.push_back({{"supported", q.supported},
+                       {"supported_object", ia ? s.objects[*ia] : 0},
+                       {"supporter", q.supporter},
+                       {"supporter_object", ib ? s.objects[*ib] : 0},
+                       {"type", support::to_string(q.type)},
+                       {"p", q.probability},
+                       {"truth", ia && ib ? support::to_string(s.truth(s.objects[*ia], s.objects[*ib]))
+                                          : "?"}});
+      }
+      e["relations"] = rel;
+      *models.errors << e.dump() << "\n";
+    }
     cell.exact += got == expected;
     cell.exact_all_pairs += to_objects(ap) == expected;
     cell.edit += static_cast<double>(edit_distance(got, expected));
@@ -427,6 +581,50 @@ Sample segmented_sample(const classify::LabelledFrame& lf, const Sample& gt, con
                                             sg.scene);
   }
   sg.objects = objects_of(sg.scene, plan::match_regions(lf.truth, lf.segmentation.labels, overlap));
+  sg.name = gt.name;
+  sg.regions = "segmented";
+  sg.object_pixels = gt.object_pixels;
+  if (models.errors) {
+    // Share of each region's pixels on its matched object.
+    std::map<std::uint16_t, std::size_t> size, on;
+    const auto t = lf.truth.pixels();
+    const auto l = lf.segmentation.labels.pixels();
+    const std::vector<std::uint16_t> ids = sg.scene.labels();
+    std::map<std::uint16_t, int> object_of_label;
+    for (RegionId i = 0; i < ids.size(); ++i) object_of_label[ids[i]] = sg.objects[i];
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      if (l[i] == 0) continue;
+      ++size[l[i]];
+      const auto it = object_of_label.find(l[i]);
+      if (it != object_of_label.end() && it->second != 0 && t[i] == it->second) ++on[l[i]];
+    }
+    for (const std::uint16_t id : ids) {
+      sg.purity.push_back(size[id] ? static_cast<double>(on[id]) / static_cast<double>(size[id]) : 0.0);
+    }
+    std::map<std::pair<int, std::uint16_t>, std::size_t> cross;
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      if (t[i] != 0) ++cross[{t[i], l[i]}];
+    }
+    for (const auto& [key, count] : cross) {
+      const auto [object, label] = key;
+      const auto idx = sg.scene.index_of_label(label);
+      nlohmann::ordered_json r{{"label", label}, {"pixels_of_object", count},
+                               {"share_of_object", static_cast<double>(count) /
+                                                       static_cast<double>(gt.object_pixels.at(object))}};
+      if (idx) {
+        const support::SceneRegion& R = sg.scene.region(*idx);
+        r["region_pixels"] = R.pixels;
+        r["region_object"] = sg.objects[*idx];
+        r["structure"] = support::to_string(R.structure);
+        r["plane"] = R.is_plane();
+        r["takes_part"] = plan::takes_part(R);
+      } else {
+        r["region_pixels"] = label == 0 ? 0 : size[label];
+        r["in_scene"] = false;
+      }
+      sg.overlaps[object].push_back(r);
+    }
+  }
   sg.truth = gt.truth;
   sg.truth_objects = gt.truth_objects;
   sg.targets = gt.targets;
@@ -450,6 +648,12 @@ int run_eval(const EvalCliOptions& o) {
         classify::StructureClassifier::load(classify::model_in(o.models, classify::default_structure_model()));
   }
   if (o.scaling) return run_scaling(o, models);
+  std::ofstream errors;
+  if (!o.errors.empty()) {
+    errors.open(o.errors);
+    if (!errors) throw InputError(o.errors, "cannot write the --errors file");
+    models.errors = &errors;
+  }
   std::map<std::string, Cell> cells;  // "dataset|regions"
   const Calibration calib = Calibration::nyu_default();
   const Segmenter segmenter(calib);
@@ -469,6 +673,11 @@ int run_eval(const EvalCliOptions& o) {
           rec.frame(0), scene, "synth:" + std::to_string(seed) + ":" + kind_name, segmenter);
       const auto links = scene.active_links();
       Sample gt;
+      gt.name = lf.name;
+      gt.regions = "ground-truth";
+      for (const std::uint16_t v : lf.truth.pixels()) {
+        if (v) ++gt.object_pixels[v];
+      }
       gt.scene = support::build_ground_truth_scene(scene, lf.truth, lf.depth);
       for (const auto& r : gt.scene.regions) gt.objects.push_back(r.label);
       gt.truth_objects.insert(gt.objects.begin(), gt.objects.end());
@@ -517,6 +726,11 @@ int run_eval(const EvalCliOptions& o) {
                                : support::StructureClass::kGraspable});
       }
       Sample gt;
+      gt.name = stem;
+      gt.regions = "ground-truth";
+      for (const std::uint16_t v : lf.truth.pixels()) {
+        if (v) ++gt.object_pixels[v];
+      }
       gt.scene = support::build_scene_from_labels(lf.truth, lf.depth, specs);
       for (const auto& r : gt.scene.regions) gt.objects.push_back(r.label);
       gt.truth_objects.insert(gt.objects.begin(), gt.objects.end());
@@ -573,6 +787,9 @@ UNSTACK_COMMAND(eval, "Evaluate support inference and support orders (Table 1 pr
                   app.add_flag("--scaling", o->scaling,
                                "Calls of hierarchical vs all-pairs inference, 5 to 40 objects");
                   app.add_option("--json", o->json, "Write the figures as JSON");
+                  app.add_option("--errors", o->errors,
+                                 "Write every wrong object and order as JSON lines (the "
+                                 "regions, the truth, what each model said)");
                   return [o] { return run_eval(*o); };
                 });
 
