@@ -133,13 +133,19 @@ std::size_t check_plans(const RunOut& run, const synth::SynthRecording& rec, std
   return exact;
 }
 
+// Every frame of `rec`, rendered once.
+std::vector<Frame> all_frames(const synth::SynthRecording& rec) {
+  std::vector<Frame> frames;
+  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  return frames;
+}
+
 class Replan : public ::testing::TestWithParam<std::uint64_t> {};
 
 TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
   const std::uint64_t seed = GetParam();
   synth::SynthRecording rec({seed, synth::SceneKind::kSequence, 120});
-  std::vector<Frame> frames;
-  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  const std::vector<Frame> frames = all_frames(rec);
   const int target = testing::most_loaded_untouched_object(rec.sequence());
   ASSERT_NE(target, 0);
 
@@ -175,8 +181,7 @@ TEST_P(Replan, OncePerSceneChangeAgreeingWithTheGroundTruth) {
 TEST(ReplanBenchmarkSequence, EveryPlanGivesTheGroundTruthOrder) {
   if (unstack::testing::time_scale() > 1.0) GTEST_SKIP() << "Release only (sanitizer build)";
   synth::SynthRecording rec({3, synth::SceneKind::kSequence, 300});
-  std::vector<Frame> frames;
-  for (std::size_t i = 0; i < rec.size(); ++i) frames.push_back(rec.frame(i));
+  const std::vector<Frame> frames = all_frames(rec);
   const int target = testing::most_loaded_untouched_object(rec.sequence());
   ASSERT_NE(target, 0);
   const RunOut run = run_sequence(rec, frames, target, RunnerKind::kGraph);
