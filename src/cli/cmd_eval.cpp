@@ -187,33 +187,38 @@ class SampleClassifier {
   std::optional<support::GeometricSupportModel> geometric_;
 };
 
+/// A region's purity (the share of its pixels on its object; 1 without segmented purities).
+double purity_of(const Sample& s, RegionId i) { return i < s.purity.size() ? s.purity[i] : 1.0; }
+
+/// `v` rounded to 3 decimals, for --errors.
+double round3(double v) { return std::round(v * 1000) / 1000; }
+
 /// One pair (a, b) as the models see it, for --errors.
 nlohmann::ordered_json pair_json(const Sample& s, const EvalModels& models, RegionId a, RegionId b,
                                  SampleClassifier& cls) {
   const auto dist = [](const support::SupportDistribution& p) {
-    return std::vector<double>{std::round(p[0] * 1000) / 1000, std::round(p[1] * 1000) / 1000,
-                               std::round(p[2] * 1000) / 1000, std::round(p[3] * 1000) / 1000};
+    return std::vector<double>{round3(p[0]), round3(p[1]), round3(p[2]), round3(p[3])};
   };
   const support::SceneRegion& B = s.scene.region(b);
+  const support::PairResult score = cls.support_score(a, b);
+  const support::PairFeatures f = support::pair_features(s.scene, a, b);
   nlohmann::ordered_json j{{"label", B.label},
                            {"object", s.objects[b]},
-                           {"purity", b < s.purity.size() ? s.purity[b] : 1.0},
+                           {"purity", purity_of(s, b)},
                            {"pixels", B.pixels},
                            {"plane", B.is_plane()},
                            {"structure", support::to_string(B.structure)},
-                           {"score", cls.support_score(a, b).probability},
-                           {"type", support::to_string(cls.support_score(a, b).type)}};
+                           {"score", score.probability},
+                           {"type", support::to_string(score.type)}};
   if (models.name != "truth") {
     j["model"] = dist(cls.model_distribution(a, b));
     support::GeometricSupportModel& g = cls.geometric(s.scene);
     j["geometric"] = dist(g.distribution(a, b));
     j["rests_on"] = g.rests_on(a, b);
     if (models.support) {
-      j["learned"] = dist(support::normalised(
-          models.support->outputs(support::pair_features(s.scene, a, b))));
+      j["learned"] = dist(support::normalised(models.support->outputs(f)));
     }
   }
-  const support::PairFeatures f = support::pair_features(s.scene, a, b);
   nlohmann::ordered_json fj;
   for (const support::PairFeature k :
        {support::PairFeature::kVerticalGap, support::PairFeature::kHorizontalSupportShare,
@@ -221,7 +226,7 @@ nlohmann::ordered_json pair_json(const Sample& s, const EvalModels& models, Regi
         support::PairFeature::kContactHeight, support::PairFeature::kComOverBTop,
         support::PairFeature::kBoundaryRatio, support::PairFeature::kDepthBoundarySigned}) {
     fj[std::string(support::pair_feature_names()[static_cast<std::size_t>(k)])] =
-        std::round(support::feature(f, k) * 1000) / 1000;
+        std::round(support::feature(f, k) * 1000) / 1000;  // in float, the features' type
   }
   j["features"] = fj;
   return j;
@@ -230,17 +235,16 @@ nlohmann::ordered_json pair_json(const Sample& s, const EvalModels& models, Regi
 /// A wrong object of the per-object protocol, for --errors: its region, the truth, the predicted
 /// supporter and the best region of a true supporter, each with what the models said.
 void write_object_error(const Sample& s, const EvalModels& models, int x, RegionId a,
-                        std::optional<RegionId> best, support::PairResult best_score,
-                        SampleClassifier& cls) {
+                        std::optional<RegionId> best, SampleClassifier& cls) {
   const support::SceneRegion& A = s.scene.region(a);
   nlohmann::ordered_json e{{"kind", "object"}, {"frame", s.name}, {"regions", s.regions},
                            {"object", x}, {"label", A.label},
-                           {"purity", a < s.purity.size() ? s.purity[a] : 1.0},
+                           {"purity", purity_of(s, a)},
                            {"pixels", A.pixels},
-                           {"bottom", std::round(A.bottom * 1000) / 1000},
-                           {"top", std::round(A.top * 1000) / 1000}};
+                           {"bottom", round3(A.bottom)},
+                           {"top", round3(A.top)}};
   if (const auto it = s.object_pixels.find(x); it != s.object_pixels.end() && it->second) {
-    e["covers"] = static_cast<double>(A.pixels) * (a < s.purity.size() ? s.purity[a] : 1.0) /
+    e["covers"] = static_cast<double>(A.pixels) * purity_of(s, a) /
                   static_cast<double>(it->second);
   }
   nlohmann::ordered_json truth = nlohmann::ordered_json::array();
@@ -260,7 +264,6 @@ void write_object_error(const Sample& s, const EvalModels& models, int x, Region
   } else {
     e["predicted"] = nullptr;
   }
-  (void)best_score;
   std::optional<RegionId> right;
   double right_score = -1;
   for (RegionId b = 0; b < s.scene.size(); ++b) {
@@ -290,7 +293,7 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
       if (models.errors && (truth != SupportType::kNone || got != SupportType::kNone)) {
         nlohmann::ordered_json e{{"kind", "pair"}, {"frame", s.name}, {"regions", s.regions},
                                  {"a_object", s.objects[a]}, {"a_label", s.scene.region(a).label},
-                                 {"a_purity", a < s.purity.size() ? s.purity[a] : 1.0},
+                                 {"a_purity", purity_of(s, a)},
                                  {"truth", support::to_string(truth)},
                                  {"got", support::to_string(got)}};
         e["b"] = pair_json(s, models, a, b, cls);
@@ -347,7 +350,7 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
     const SupportType truth =
         best && s.objects[*best] != 0 ? s.truth(x, s.objects[*best]) : SupportType::kNone;
     const bool right = truth != SupportType::kNone && truth == best_score.type;
-    if (models.errors && !right) write_object_error(s, models, x, *a, best, best_score, cls);
+    if (models.errors && !right) write_object_error(s, models, x, *a, best, cls);
     if (!best || s.objects[*best] == 0) continue;
     cell.supporter_right += truth != SupportType::kNone;
     cell.supporter_type_right += right;
