@@ -82,8 +82,9 @@ RunOut run_sequence(const synth::SynthRecording& rec, const std::vector<Frame>& 
   return run;
 }
 
-// Checks what every run must give: the first plan, one per change (removal, addition, move) and
-// none for the hand; each plan's order against the ground truth's for the scene it was made on.
+// Checks what every run must give, for a run whose callers asserted its 4 plans (the first, one
+// per change: removal, addition, move; none for the hand): the plans at or after their changes;
+// each plan's order against the ground truth's for the scene it was made on.
 // Asserted: the plan never proposes to remove an object that does not rest on the target
 // (directly or through others) and always ends with the target, in the ground truth's relative
 // order. Returns how many plans match the ground truth's order exactly (printed; how much of the
@@ -94,9 +95,7 @@ std::size_t check_plans(const RunOut& run, const synth::SynthRecording& rec, std
   const auto& seq = rec.sequence();
   EXPECT_EQ(run.result.frames, n_frames);
   EXPECT_EQ(run.result.dropped, 0u);
-  EXPECT_EQ(run.plans.size(), 4u);
   EXPECT_EQ(run.result.replans, 4u);
-  if (run.plans.empty()) return 0;
   EXPECT_EQ(run.plans[0].frame, 0u);
   std::vector<int> changes;
   for (const auto& e : seq.events) {
