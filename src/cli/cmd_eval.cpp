@@ -359,8 +359,15 @@ void score(const Sample& s, const EvalModels& models, Cell& cell) {
     // The target region: the largest region of that object.
     const std::optional<RegionId> t = largest_region(target_object);
     ++cell.targets;
-    if (!t) {
+    if (!t) {  // the segmentation lost the target: a wrong order with no plan
       cell.edit += static_cast<double>(expected.size());
+      if (models.errors) {
+        *models.errors << nlohmann::ordered_json{{"kind", "order"}, {"frame", s.name},
+                                                 {"regions", s.regions}, {"target", target_object},
+                                                 {"expected", expected}, {"got", nullptr}}
+                              .dump()
+                       << "\n";
+      }
       continue;
     }
     const auto to_objects = [&](const plan::FramePlan& p) {
@@ -774,7 +781,9 @@ UNSTACK_COMMAND(eval, "Evaluate support inference and support orders (Table 1 pr
                   auto o = std::make_shared<EvalCliOptions>();
                   app.add_option("--split", o->split, "Synthetic split: train, val or test");
                   app.add_option("--seeds", o->seeds, "Synthetic scenes per kind");
-                  app.add_option("--kinds", o->kinds, "Synthetic scene kinds");
+                  app.add_option("--kinds", o->kinds,
+                                 "Synthetic scene kinds, comma-separated (default all four)")
+                      ->delimiter(',');
                   app.add_option("--osd", o->osd, "OSD learn folder (labelled PCD scenes)");
                   app.add_option("--support-truth", o->support_truth,
                                  "OSD support ground truth folder (tests/data/osd-support)");

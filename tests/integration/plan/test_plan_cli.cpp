@@ -2,7 +2,10 @@
 // scene with the checked support ground truth (tests/data/osd-support).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <map>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "test_support.hpp"
@@ -135,6 +138,59 @@ TEST(EvalCli, FusedModelReportsStructureAndSupportOnBothRegionKinds) {
   const auto missing = run_unstack("eval --seeds 1 --models " + (out / "nowhere").string(), 60);
   EXPECT_EQ(missing.exit_code, 4) << missing.output;
   EXPECT_NE(missing.output.find("support.yml"), std::string::npos) << missing.output;
+}
+
+// `--errors FILE`: one JSON line per wrong object and wrong order of each cell, and one per pair
+// whose truth or answer is a support, each naming its frame and region kind. With the ground-truth
+// classifier nothing is wrong, so only right pairs are written; with the product's model the
+// lines agree with the cell figures of the same run (wrong objects = objects - type-right ones,
+// wrong orders = targets - exact ones, a target the segmentation lost included).
+TEST(EvalCli, ErrorsFileHasOneLinePerWrongObjectAndOrder) {
+  TempDir out;
+  const auto count_lines = [](const std::filesystem::path& p) {
+    std::map<std::string, std::map<std::string, int>> n;  // region kind -> line kind -> count
+    std::ifstream in(p);
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto e = nlohmann::json::parse(line);  // every line is one JSON value
+      EXPECT_EQ(e["frame"].get<std::string>().rfind("synth:", 0), 0u) << line;
+      if (e["kind"] == "pair" && e["regions"] == "ground-truth") {
+        n["truth-pairs"][e["truth"] == e["got"] ? "right" : "wrong"] += 1;
+      }
+      n[e["regions"].get<std::string>()][e["kind"].get<std::string>()] += 1;
+    }
+    return n;
+  };
+  const auto truth = run_unstack("eval --split test --seeds 2 --kinds stack --no-segmented "
+                                 "--classifier truth --errors " + (out / "t.jsonl").string(), 300);
+  ASSERT_EQ(truth.exit_code, 0) << truth.output;
+  auto t = count_lines(out / "t.jsonl");
+  EXPECT_GT(t["ground-truth"]["pair"], 10);
+  EXPECT_EQ(t["ground-truth"]["object"], 0);
+  EXPECT_EQ(t["ground-truth"]["order"], 0);
+  EXPECT_EQ(t["truth-pairs"]["wrong"], 0);
+  EXPECT_EQ(t.count("segmented"), 0u);
+
+  const auto fused = run_unstack("eval --split test --seeds 2 --kinds stack,side --json " +
+                                 (out / "f.json").string() + " --errors " +
+                                 (out / "f.jsonl").string(), 300);
+  ASSERT_EQ(fused.exit_code, 0) << fused.output;
+  const auto j = read_json(out / "f.json");
+  auto f = count_lines(out / "f.jsonl");
+  int wrong_somewhere = 0;
+  for (const char* kind : {"ground-truth", "segmented"}) {
+    const auto& c = j["results"][std::string("synth-test|") + kind];
+    const int objects = c["support_objects"].get<int>();
+    const int wrong_objects = static_cast<int>(
+        std::lround(objects * (1.0 - c["supporter_type_accuracy"].get<double>())));
+    const int wrong_orders = c["targets"].get<int>() - c["order_exact"].get<int>();
+    EXPECT_EQ(f[kind]["object"], wrong_objects) << kind;
+    EXPECT_EQ(f[kind]["order"], wrong_orders) << kind;
+    EXPECT_GT(f[kind]["pair"], 0) << kind;
+    wrong_somewhere += wrong_objects + wrong_orders;
+  }
+  // The segmented cell of these scenes has errors (otherwise the counts above prove little).
+  EXPECT_GT(wrong_somewhere, 0);
 }
 
 }  // namespace
