@@ -38,12 +38,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A bad option value found after parsing: exit code 2, like CLI11's own errors.
-class UsageError : public Error {
- public:
-  using Error::Error;
-  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
-};
 using support::RegionId;
 using support::SupportType;
 

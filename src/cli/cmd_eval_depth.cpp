@@ -31,12 +31,6 @@
 namespace unstack::cli {
 namespace {
 
-class UsageError : public Error {
- public:
-  using Error::Error;
-  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
-};
-
 constexpr int kEdgeRadius = 3;     ///< "at an edge": within this many pixels of a label boundary
 constexpr int kInventRadius = 5;   ///< window searched for the two sides' exact depths
 constexpr int kCopyRadius = 8;     ///< window searched for a wrong reading an invented fill copies
@@ -67,12 +61,6 @@ RgbImage depth_view(const DepthImage& d) {
     px[i] = Rgb8{g, g, g};
   }
   return RgbImage(d.width(), d.height(), std::move(px));
-}
-
-double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
 }
 
 std::vector<std::string> split_list(const std::string& s) {

@@ -24,12 +24,6 @@
 namespace unstack::cli {
 namespace {
 
-class UsageError : public Error {
- public:
-  using Error::Error;
-  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
-};
-
 struct EvalOptions {
   std::vector<std::string> sources;
   std::string calibration;
@@ -103,12 +97,6 @@ int scene_number(const Frame& f) {
   while (i > 0 && std::isdigit(static_cast<unsigned char>(stem[i - 1]))) --i;
   if (i < stem.size()) return std::stoi(stem.substr(i));
   return static_cast<int>(f.origin().index);
-}
-
-double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
 }
 
 /// Synthetic instance labels (object ids) in the OSD convention, and each scored object's

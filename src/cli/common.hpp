@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -13,6 +14,20 @@
 #include "unstack/io/source.hpp"
 
 namespace unstack::cli {
+
+/// A bad option value found after parsing: exit code 2, like CLI11's own errors.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+  [[nodiscard]] ExitCode exit_code() const noexcept override { return ExitCode::kUsage; }
+};
+
+/// Milliseconds on the steady clock (for timing work; differences only).
+inline double now_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 struct SourceOptions {
   std::string source;
