@@ -74,6 +74,35 @@ struct Edge {
   float chroma[4] = {0, 0, 0, 0};
 };
 
+/// Adds 1 per call to map[key], a run of equal keys at a time (one hash look-up per run). Keys
+/// are inserted in the same order as by ++map[key] per call (a key is inserted when its first
+/// run ends, and no other key is added during that run), so the map iterates in the same order.
+class RunCounter {
+ public:
+  explicit RunCounter(std::unordered_map<std::uint32_t, std::size_t>& map) : map_(map) {}
+  RunCounter(const RunCounter&) = delete;
+  RunCounter& operator=(const RunCounter&) = delete;
+  ~RunCounter() { flush(); }
+  void add(std::uint32_t key) {
+    if (run_ > 0 && key == key_) {
+      ++run_;
+      return;
+    }
+    flush();
+    key_ = key;
+    run_ = 1;
+  }
+  void flush() {
+    if (run_ > 0) map_[key_] += run_;
+    run_ = 0;
+  }
+
+ private:
+  std::unordered_map<std::uint32_t, std::size_t>& map_;
+  std::uint32_t key_ = 0;
+  std::size_t run_ = 0;
+};
+
 std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
   if (a > b) std::swap(a, b);
   return (static_cast<std::uint64_t>(a) << 32) | b;
@@ -524,8 +553,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     return std::abs((a >> 8) - (b >> 8)) + std::abs((a & 0xff) - (b & 0xff)) <= chroma_max;
   };
   {
+    // open[j]: a pixel the growth may claim (no patch, a point). A pixel with no open
+    // neighbour cannot seed the queue, so only pixels next to one are tested in full.
+    std::vector<std::uint8_t> tiny(np);
+    for (std::size_t p = 0; p < np; ++p) tiny[p] = stats[p].pixels < c.min_patch_pixels ? 1 : 0;
+    std::vector<std::uint8_t> open(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (patch[i] != kNone && stats[patch[i]].pixels < c.min_patch_pixels) patch[i] = kNone;
+      std::uint32_t p = patch[i];
+      if (p != kNone && tiny[p]) patch[i] = p = kNone;
+      open[i] = p == kNone && P[i].valid() ? 1 : 0;
     }
     auto claimable = [&](std::size_t i, std::size_t j) {
       return patch[j] == kNone && P[j].valid() && on_plane[j] == on_plane[i] &&
@@ -533,8 +569,24 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     };
     std::vector<std::uint32_t> queue;
     queue.reserve(n / 4);
+    const std::vector<std::uint8_t> none(static_cast<std::size_t>(w), 0);
+    std::vector<std::uint8_t> near(static_cast<std::size_t>(w), 0);
     for (int y = 0; y < h; ++y) {
+      // near[x]: an open pixel left of, right of, above or below (x, y).
+      const std::uint8_t* o = open.data() + at(0, y);
+      const std::uint8_t* up = y > 0 ? o - w : none.data();
+      const std::uint8_t* down = y + 1 < h ? o + w : none.data();
+      for (int x = 1; x + 1 < w; ++x) {
+        near[static_cast<std::size_t>(x)] =
+            static_cast<std::uint8_t>(o[x - 1] | o[x + 1] | up[x] | down[x]);
+      }
+      near[0] = static_cast<std::uint8_t>((w > 1 ? o[1] : 0) | up[0] | down[0]);
+      if (w > 1) {
+        near[static_cast<std::size_t>(w - 1)] =
+            static_cast<std::uint8_t>(o[w - 2] | up[w - 1] | down[w - 1]);
+      }
       for (int x = 0; x < w; ++x) {
+        if (!near[static_cast<std::size_t>(x)]) continue;
         const std::size_t i = at(x, y);
         if (patch[i] == kNone) continue;
         if ((x > 0 && claimable(i, i - 1)) || (x + 1 < w && claimable(i, i + 1)) ||
@@ -1113,11 +1165,16 @@ Segmentation incremental_full(const Segmentation& fresh_in, const Cloud& cloud,
   // New regions (outside kept pixels): overlap with touched previous regions for id reuse.
   std::unordered_map<std::uint32_t, std::size_t> inter;
   std::vector<std::size_t> area_new(65536, 0), area_prev(65536, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (out[i]) continue;
-    if (now[i]) ++area_new[now[i]];
-    if (prev[i] && touched[prev[i]]) ++area_prev[prev[i]];
-    if (now[i] && prev[i] && touched[prev[i]]) ++inter[(std::uint32_t{now[i]} << 16) | prev[i]];
+  {
+    RunCounter inter_run(inter);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (out[i]) continue;
+      if (now[i]) ++area_new[now[i]];
+      if (prev[i] && touched[prev[i]]) ++area_prev[prev[i]];
+      if (now[i] && prev[i] && touched[prev[i]]) {
+        inter_run.add((std::uint32_t{now[i]} << 16) | prev[i]);
+      }
+    }
   }
   std::vector<std::uint16_t> remap(65536, 0);
   std::vector<std::pair<double, std::uint32_t>> matches;
@@ -1268,21 +1325,24 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   std::unordered_map<std::uint32_t, std::size_t> overlap;  // crop id << 16 | previous id
   std::unordered_map<std::uint32_t, std::size_t> inter;    // the same over all pixels
   std::vector<std::size_t> prev_area(ids, 0);             // previous pixels in the crop
-  for (int y = 0; y < chh; ++y) {
-    const std::uint16_t* lr = sc.labels.row(y);
-    const std::size_t o = static_cast<std::size_t>(cy0 + y) * W + static_cast<std::size_t>(cx0);
-    for (int x = 0; x < cw; ++x) {
-      const std::uint16_t l = lr[x];
-      ++prev_area[prev[o + static_cast<std::size_t>(x)]];
-      if (!l) continue;
-      ++total[l];
-      const std::size_t i = o + static_cast<std::size_t>(x);
-      if (prev[i]) ++inter[(std::uint32_t{l} << 16) | prev[i]];
-      if (ch[i]) continue;
-      ++unchanged[l];
-      if (prev[i]) {
-        ++unchanged_labelled[l];
-        ++overlap[(std::uint32_t{l} << 16) | prev[i]];
+  {
+    RunCounter overlap_run(overlap), inter_run(inter);
+    for (int y = 0; y < chh; ++y) {
+      const std::uint16_t* lr = sc.labels.row(y);
+      const std::size_t o = static_cast<std::size_t>(cy0 + y) * W + static_cast<std::size_t>(cx0);
+      for (int x = 0; x < cw; ++x) {
+        const std::uint16_t l = lr[x];
+        ++prev_area[prev[o + static_cast<std::size_t>(x)]];
+        if (!l) continue;
+        ++total[l];
+        const std::size_t i = o + static_cast<std::size_t>(x);
+        if (prev[i]) inter_run.add((std::uint32_t{l} << 16) | prev[i]);
+        if (ch[i]) continue;
+        ++unchanged[l];
+        if (prev[i]) {
+          ++unchanged_labelled[l];
+          overlap_run.add((std::uint32_t{l} << 16) | prev[i]);
+        }
       }
     }
   }
