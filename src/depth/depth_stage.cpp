@@ -25,6 +25,15 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // ---- fast building blocks (own code, no OpenCV) ----
 
+/// The vector loops below are also compiled for AVX2 and chosen at run time when the CPU has it
+/// (the project builds for baseline x86-64). AVX2 without FMA: the same IEEE single operations
+/// per element as the SSE2 code, so the results are bit-identical on either path.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define UNSTACK_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define UNSTACK_VECTOR_CLONES
+#endif
+
 /// Scratch buffers reused across calls on one thread (no allocation per frame after the first).
 struct Scratch {
   std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, lo, vmax, vmin, rbuf;
@@ -98,7 +107,7 @@ void from_block(const float* src, std::size_t W, std::size_t rows, float* dst) {
 /// minimum). Vertical pass: van Herk / Gil-Werman on whole rows (about three comparisons per
 /// pixel whatever r, vectorised across x); horizontal pass: log-step doubling on a padded row
 /// (ceil(log2(2r+1)) + 1 shifted max/min per pixel, vectorised).
-void window_max_min(const float* depth, int w, int h, int r, float* out_max, float* out_min,
+UNSTACK_VECTOR_CLONES void window_max_min(const float* depth, int w, int h, int r, float* out_max, float* out_min,
                     Scratch& s) {
   const int k = 2 * r + 1;
   const auto W = static_cast<std::size_t>(w);
@@ -194,23 +203,28 @@ void window_max_min(const float* depth, int w, int h, int r, float* out_max, flo
       bn[R + x] = std::min(a2[x], e2[x]);
     }
     std::size_t len = wp;  // valid entries of the current level
+    // The levels alternate between the two buffer pairs (no copy back).
+    float* cm = bm;
+    float* cn = bn;
+    float* nm = tm;
+    float* nn = tn;
     for (int q = 1; q < p; q *= 2) {
       const auto Q = static_cast<std::size_t>(q);
       len -= Q;
       for (std::size_t x = 0; x < len; ++x) {
-        tm[x] = std::max(bm[x], bm[x + Q]);
-        tn[x] = std::min(bn[x], bn[x + Q]);
+        nm[x] = std::max(cm[x], cm[x + Q]);
+        nn[x] = std::min(cn[x], cn[x + Q]);
       }
-      std::copy(tm, tm + len, bm);
-      std::copy(tn, tn + len, bn);
+      std::swap(cm, nm);
+      std::swap(cn, nn);
     }
     // Window of output x: padded [x, x + 2r] = [x, x + p) u [x + k - p, x + k).
     const auto off = static_cast<std::size_t>(k - p);
     float* om = out_max + static_cast<std::size_t>(y) * W;
     float* on = out_min + static_cast<std::size_t>(y) * W;
     for (std::size_t x = 0; x < W; ++x) {
-      om[x] = std::max(bm[x], bm[x + off]);
-      on[x] = std::min(bn[x], bn[x + off]);
+      om[x] = std::max(cm[x], cm[x + off]);
+      on[x] = std::min(cn[x], cn[x + off]);
     }
   }
 }
@@ -224,9 +238,12 @@ void window_max_min(const float* depth, int w, int h, int r, float* out_max, flo
 /// Speed: the feedback weight of iteration i + 1 is the square of iteration i's (sigma_H halves),
 /// so the weights are looked up once and squared in place; the horizontal recursion runs on
 /// blocks of kLanes rows transposed into an interleaved buffer (x-major), so that one step along
-/// x is a vector operation over kLanes rows; the vertical recursion is vectorised across x.
-void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigma_r,
-                      int iterations, float* a, float* m, Scratch& s) {
+/// x is a vector operation over kLanes rows; the vertical recursion is vectorised across x; the
+/// passes are interleaved block by block (below) so that the frame is swept from memory twice
+/// per iteration instead of three times, the weights squared during the sweeps.
+UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s,
+                                            double sigma_r, int iterations, float* a, float* m,
+                                            Scratch& s) {
   const auto W = static_cast<std::size_t>(w);
   const auto H = static_cast<std::size_t>(h);
   const std::size_t n = W * H;
@@ -292,62 +309,83 @@ void domain_transform(const Rgb8* rgb, int w, int h, double sigma_s, double sigm
   }
   float* A = s.ha.data();
   float* M = s.hm.data();
-  for (int it = 0; it < N; ++it) {
+  // Iteration `it` is a horizontal pass over every row, then a vertical forward pass (row y from
+  // y - 1, top down), then a vertical backward pass (row y from y + 1, bottom up). Each row
+  // depends only on its own state and its neighbour row's, so the passes are interleaved by
+  // blocks of kLanes rows while those rows are in cache: going down, block b's horizontal pass
+  // then its vertical forward rows; going up, block b's vertical backward rows, then the next
+  // iteration's horizontal pass of block b + 1 (no longer read by the backward pass). Every
+  // value goes through the same operations in the same order as pass after pass over the frame.
+  auto horizontal = [&](int it, std::size_t b) {
+    const std::size_t y0 = b * kLanes;
+    const std::size_t rows = std::min(kLanes, H - y0);
+    float* wb = wxb + b * kLanes * W;
     if (it > 0) {
-      for (std::size_t i = 0; i < blocks * kLanes * W; ++i) wxb[i] *= wxb[i];
-      for (std::size_t i = 0; i < n; ++i) s.wy[i] *= s.wy[i];
+      for (std::size_t i = 0; i < kLanes * W; ++i) wb[i] *= wb[i];
     }
-    // Horizontal: forward and backward along x, kLanes rows at once.
+    to_block(a + y0 * W, W, rows, A);
+    to_block(m + y0 * W, W, rows, M);
+    for (std::size_t x = 1; x < W; ++x) {
+      float* ac = A + x * kLanes;
+      float* mc = M + x * kLanes;
+      const float* wc = wb + x * kLanes;
+      for (std::size_t k = 0; k < kLanes; ++k) {
+        ac[k] += wc[k] * (ac[k - kLanes] - ac[k]);
+        mc[k] += wc[k] * (mc[k - kLanes] - mc[k]);
+      }
+    }
+    for (std::size_t x = W - 1; x-- > 0;) {
+      float* ac = A + x * kLanes;
+      float* mc = M + x * kLanes;
+      const float* wc = wb + (x + 1) * kLanes;
+      for (std::size_t k = 0; k < kLanes; ++k) {
+        ac[k] += wc[k] * (ac[k + kLanes] - ac[k]);
+        mc[k] += wc[k] * (mc[k + kLanes] - mc[k]);
+      }
+    }
+    from_block(A, W, rows, a + y0 * W);
+    from_block(M, W, rows, m + y0 * W);
+  };
+  // Vertical forward step of row y >= 1 (its weights squared first after the first iteration;
+  // the backward step of row y - 1 uses them next).
+  auto forward = [&](int it, std::size_t y) {
+    float* ar = a + y * W;
+    float* mr = m + y * W;
+    const float* ap = ar - W;
+    const float* mp = mr - W;
+    float* wr = s.wy.data() + y * W;
+    if (it > 0) {
+      for (std::size_t x = 0; x < W; ++x) wr[x] *= wr[x];
+    }
+    for (std::size_t x = 0; x < W; ++x) {
+      ar[x] += wr[x] * (ap[x] - ar[x]);
+      mr[x] += wr[x] * (mp[x] - mr[x]);
+    }
+  };
+  auto backward = [&](std::size_t y) {
+    float* ar = a + y * W;
+    float* mr = m + y * W;
+    const float* an = ar + W;
+    const float* mn = mr + W;
+    const float* wr = s.wy.data() + (y + 1) * W;
+    for (std::size_t x = 0; x < W; ++x) {
+      ar[x] += wr[x] * (an[x] - ar[x]);
+      mr[x] += wr[x] * (mn[x] - mr[x]);
+    }
+  };
+  for (int it = 0; it < N; ++it) {
     for (std::size_t b = 0; b < blocks; ++b) {
-      const std::size_t y0 = b * kLanes;
-      const std::size_t rows = std::min(kLanes, H - y0);
-      to_block(a + y0 * W, W, rows, A);
-      to_block(m + y0 * W, W, rows, M);
-      const float* wb = wxb + b * kLanes * W;
-      for (std::size_t x = 1; x < W; ++x) {
-        float* ac = A + x * kLanes;
-        float* mc = M + x * kLanes;
-        const float* wc = wb + x * kLanes;
-        for (std::size_t k = 0; k < kLanes; ++k) {
-          ac[k] += wc[k] * (ac[k - kLanes] - ac[k]);
-          mc[k] += wc[k] * (mc[k - kLanes] - mc[k]);
-        }
-      }
-      for (std::size_t x = W - 1; x-- > 0;) {
-        float* ac = A + x * kLanes;
-        float* mc = M + x * kLanes;
-        const float* wc = wb + (x + 1) * kLanes;
-        for (std::size_t k = 0; k < kLanes; ++k) {
-          ac[k] += wc[k] * (ac[k + kLanes] - ac[k]);
-          mc[k] += wc[k] * (mc[k + kLanes] - mc[k]);
-        }
-      }
-      from_block(A, W, rows, a + y0 * W);
-      from_block(M, W, rows, m + y0 * W);
+      if (it == 0) horizontal(it, b);  // later iterations': in the previous upward sweep
+      const std::size_t y0 = b * kLanes, y1 = std::min(H, y0 + kLanes);
+      for (std::size_t y = std::max<std::size_t>(y0, 1); y < y1; ++y) forward(it, y);
     }
-    // Vertical: whole rows at a time (vectorises across x).
-    for (std::size_t y = 1; y < H; ++y) {
-      float* ar = a + y * W;
-      float* mr = m + y * W;
-      const float* ap = ar - W;
-      const float* mp = mr - W;
-      const float* wr = s.wy.data() + y * W;
-      for (std::size_t x = 0; x < W; ++x) {
-        ar[x] += wr[x] * (ap[x] - ar[x]);
-        mr[x] += wr[x] * (mp[x] - mr[x]);
-      }
+    const bool next = it + 1 < N;
+    for (std::size_t b = blocks; b-- > 0;) {
+      const std::size_t y0 = b * kLanes, y1 = std::min(H - 1, y0 + kLanes);
+      for (std::size_t y = y1; y-- > y0;) backward(y);
+      if (next && b + 1 < blocks) horizontal(it + 1, b + 1);
     }
-    for (std::size_t y = H - 1; y-- > 0;) {
-      float* ar = a + y * W;
-      float* mr = m + y * W;
-      const float* an = ar + W;
-      const float* mn = mr + W;
-      const float* wr = s.wy.data() + (y + 1) * W;
-      for (std::size_t x = 0; x < W; ++x) {
-        ar[x] += wr[x] * (an[x] - ar[x]);
-        mr[x] += wr[x] * (mn[x] - mr[x]);
-      }
-    }
+    if (next) horizontal(it + 1, 0);
   }
 }
 
@@ -765,6 +803,28 @@ NormalImage compute_normals(const Cloud& cloud, int radius) {
   return NormalImage(w, h, std::move(n));
 }
 
+namespace {
+/// Samples (x, y, z, nx, ny, nz, tolerance: seven arrays of `count` floats from `e` on) within
+/// tolerance of the plane (a, b, c, off) and with normals within acos(cos_max) of it.
+UNSTACK_VECTOR_CLONES std::size_t plane_score(const float* e, std::size_t count, float a, float b,
+                                              float c, float off, float cos_max) {
+  const float* ex = e;
+  const float* ey = ex + count;
+  const float* ez = ey + count;
+  const float* enx = ez + count;
+  const float* eny = enx + count;
+  const float* enz = eny + count;
+  const float* etol = enz + count;
+  int n = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const float dist = a * ex[k] + b * ey[k] + c * ez[k] + off;
+    const float dot = a * enx[k] + b * eny[k] + c * enz[k];
+    n += static_cast<int>(std::abs(dist) < etol[k]) & static_cast<int>(dot > cos_max);
+  }
+  return static_cast<std::size_t>(n);
+}
+}  // namespace
+
 std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& normals) {
   // Structure of arrays with the tolerance precomputed: the candidate scoring loop vectorises.
   std::vector<float> px, py, pz, nx, ny, nz, tol;
@@ -815,14 +875,7 @@ std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& no
     etol[k] = tol[i];
   }
   auto score = [&](const Eigen::Vector3f& n, float off) {
-    int count = 0;
-    const float a = n.x(), b = n.y(), c = n.z();
-    for (std::size_t k = 0; k < count_even; ++k) {
-      const float dist = a * ex[k] + b * ey[k] + c * ez[k] + off;
-      const float dot = a * enx[k] + b * eny[k] + c * enz[k];
-      count += static_cast<int>(std::abs(dist) < etol[k]) & static_cast<int>(dot > cos_max);
-    }
-    return static_cast<std::size_t>(count) * 2;
+    return plane_score(ex, count_even, n.x(), n.y(), n.z(), off, cos_max) * 2;
   };
   std::size_t best[2] = {0, 0};  // [0] up-facing, [1] any
   Eigen::Vector3f best_n[2];

@@ -97,7 +97,9 @@ void DepthRegistrar::check_size(int width, int height) const {
 
 Cloud depth_to_cloud(const DepthImage& depth, const Intrinsics& k) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::vector<Point3f> pts(depth.size(), Point3f{nan, nan, nan});
+  // Each point written once, in raster order (no NaN fill of the whole cloud first).
+  std::vector<Point3f> pts;
+  pts.reserve(depth.size());
   const float ifx = static_cast<float>(1.0 / k.fx), ify = static_cast<float>(1.0 / k.fy);
   const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
   for (int v = 0; v < depth.height(); ++v) {
@@ -105,9 +107,11 @@ Cloud depth_to_cloud(const DepthImage& depth, const Intrinsics& k) {
     const float ry = (static_cast<float>(v) - cy) * ify;
     for (int u = 0; u < depth.width(); ++u) {
       const float z = row[u];
-      if (!(z > 0.0f)) continue;
-      pts[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth.width()) +
-          static_cast<std::size_t>(u)] = {(static_cast<float>(u) - cx) * ifx * z, ry * z, z};
+      if (z > 0.0f) {
+        pts.push_back({(static_cast<float>(u) - cx) * ifx * z, ry * z, z});
+      } else {
+        pts.push_back({nan, nan, nan});
+      }
     }
   }
   return {depth.width(), depth.height(), std::move(pts)};
