@@ -434,6 +434,25 @@ int box_sums(const Scratch& s, int w, int h, int x, int y, int r, double& sa, do
   return (x1 - x0) * (y1 - y0);
 }
 
+/// The same sums as box_sums taken directly over the depth (the integral images' fixed-point
+/// values added in 32-bit unsigned arithmetic: equal to the integral-image difference).
+int direct_box_sums(const float* depth, int w, int h, int x, int y, int r, double& sa, double& sm) {
+  const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
+  const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
+  std::uint32_t ua = 0, um = 0;
+  for (int yy = y0; yy < y1; ++yy) {
+    const float* row = depth + static_cast<std::size_t>(yy) * static_cast<std::size_t>(w);
+    for (int xx = x0; xx < x1; ++xx) {
+      const float v = row[xx] > 0.0f ? row[xx] : 0.0f;
+      ua += static_cast<std::uint32_t>(static_cast<double>(v) * kFixed + 0.5);
+      um += row[xx] > 0.0f ? 1u : 0u;
+    }
+  }
+  sa = static_cast<double>(ua) / kFixed;
+  sm = static_cast<double>(um);
+  return (x1 - x0) * (y1 - y0);
+}
+
 }  // namespace
 
 std::string to_string(DepthFilter filter) {
@@ -571,6 +590,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   const float* const wmin = s.mn.data();
   float* const res = result.data();
   std::uint8_t* const fm = fill_mask.data();
+  std::vector<std::uint32_t> fallback;
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * W;
     for (int x = 0; x < w; ++x) {
@@ -583,20 +603,37 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
         const float lim = smooth_k * (0.0012f + 0.0019f * dz * dz);
         res[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
       } else if (wmax[i] > 0.0f) {
-        float fill = 0.0f;
         if (wsum >= min_support && est > 0.0f) {
-          fill = est;
+          if (wmax[i] - wmin[i] < sp_abs + sp_rel * est * est) {
+            res[i] = est;
+            fm[i] = 1;
+          }
         } else {
-          double sa = 0, sm = 0;
-          need_integrals();
-          const int area = box_sums(s, w, h, x, y, fr, sa, sm);
-          if (sm >= static_cast<double>(min_support) * area) fill = static_cast<float>(sa / sm);
-        }
-        if (fill > 0.0f && wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
-          res[i] = fill;
-          fm[i] = 1;
+          fallback.push_back(static_cast<std::uint32_t>(i));
         }
       }
+    }
+  }
+  // Holes without enough guided support take the unguided box estimate over the fill window:
+  // summed directly when they are few (often none or a few hundred), else from the integral
+  // images. Both give the same fixed-point sums, so the same fill.
+  const auto box_area = static_cast<std::size_t>(2 * fr + 1) * static_cast<std::size_t>(2 * fr + 1);
+  const bool direct = !have_integrals && fallback.size() * box_area <= n;
+  for (const std::uint32_t i : fallback) {
+    const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
+    double sa = 0, sm = 0;
+    int area = 0;
+    if (direct) {
+      area = direct_box_sums(d, w, h, x, y, fr, sa, sm);
+    } else {
+      need_integrals();
+      area = box_sums(s, w, h, x, y, fr, sa, sm);
+    }
+    if (!(sm >= static_cast<double>(min_support) * area)) continue;
+    const auto fill = static_cast<float>(sa / sm);
+    if (fill > 0.0f && wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
+      res[i] = fill;
+      fm[i] = 1;
     }
   }
   if (filled) *filled = MaskImage(w, h, std::move(fill_mask));
