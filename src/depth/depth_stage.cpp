@@ -266,7 +266,16 @@ UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, doubl
   // layout, vertical (row y from y - 1) row-major; weight 0 where there is no left / upper
   // neighbour and in padding lanes.
   float* wxb = s.wxb.data();
-  std::fill(wxb, wxb + blocks * kLanes * W, 0.0f);
+  // Every entry with x >= 1 of a lane holding a row is written below: zero x = 0 of each block
+  // and the padding lanes of the last one.
+  for (std::size_t b = 0; b < blocks; ++b) std::fill_n(wxb + b * kLanes * W, kLanes, 0.0f);
+  const std::size_t last_rows = blocks > 0 ? H - (blocks - 1) * kLanes : kLanes;
+  if (last_rows < kLanes) {
+    float* last = wxb + (blocks - 1) * kLanes * W;
+    for (std::size_t x = 0; x < W; ++x) {
+      std::fill(last + x * kLanes + last_rows, last + (x + 1) * kLanes, 0.0f);
+    }
+  }
   // The per-channel absolute differences are taken on the interleaved bytes (16 at a time),
   // then summed per pixel: the L1 RGB distance |dr| + |dg| + |db| (0..765).
   ensure(s.diff, 3 * W);
@@ -770,7 +779,8 @@ inline void normals4(const Point3f* c, std::ptrdiff_t R, std::ptrdiff_t RW, floa
 #endif
 }  // namespace
 
-NormalImage compute_normals(const Cloud& cloud, int radius) {
+namespace {
+UNSTACK_VECTOR_CLONES NormalImage normals_of(const Cloud& cloud, int radius) {
   const int w = cloud.width(), h = cloud.height();
   std::vector<Point3f> n(cloud.size(), Point3f{kNaN, kNaN, kNaN});
   const Point3f* p = cloud.data();
@@ -839,6 +849,9 @@ NormalImage compute_normals(const Cloud& cloud, int radius) {
   }
   return NormalImage(w, h, std::move(n));
 }
+}  // namespace
+
+NormalImage compute_normals(const Cloud& cloud, int radius) { return normals_of(cloud, radius); }
 
 namespace {
 /// Samples (x, y, z, nx, ny, nz, tolerance: seven arrays of `count` floats from `e` on) within
