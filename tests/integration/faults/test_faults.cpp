@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -308,22 +309,36 @@ TEST_F(StreamFaults, SuddenTotalChange) {
   }
 }
 
-// Paced replay of a recording with a 120 s gap (the real openiss-desk dump, frames 21 on moved 120 s
+// Paced replay of a recording with a 120 s gap (the real openiss-desk dump, frames 20 on moved 120 s
 // later): SIGTERM inside the gap ends the run at once, with exit 130 and valid JSON lines, instead
 // of when the next frame falls due. Under a sanitizer the gap, the wait and the bound are
 // time_scale() times longer.
+// The replay has reached the gap when frame 19, the last before it, is out. Paced replay drops a
+// waiting frame only for a newer one and none comes before the gap, so frame 19 is always output;
+// earlier frames may be dropped on a loaded machine, each counted in the summary, so every one of
+// the 20 is output or counted as dropped. (Waiting for 20 output lines instead failed under TSan:
+// frames 9-11 took 2 s, 12-14 were dropped and the wait ran out with 17 lines.) Release, where
+// the recorded rate keeps up, still has to output all 20.
 TEST(Faults, SignalDuringAGapInPacedReplay) {
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
+  constexpr int kBeforeGap = 20;
   TempDir t;
-  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", 20, testing::scaled(120.0));
+  const auto dump = dump_with_gap(testing::real_data("openiss-desk"), t / "gap", kBeforeGap, testing::scaled(120.0));
   const auto out = t / "events.jsonl", err = t / "stderr.txt";
-  // Paced replay drops what it cannot keep up with, and this test counts the 20 frames before the
-  // gap: under a sanitizer (time_scale() times slower) the recording is played that much slower.
+  // Under a sanitizer (time_scale() times slower) the recording is played that much slower.
   const std::string rate =
       testing::time_scale() == 1.0 ? "recorded" : std::to_string(1.0 / testing::time_scale());
   Child c(UNSTACK_EXE, args_of("replay " + dump.string() + " --rate " + rate + " --frames"), out, err);
+  const auto last_frame_out = [&] {
+    const auto lines = testing::lines_of(testing::slurp(out));
+    if (lines.empty()) return -1;
+    const auto j = nlohmann::json::parse(lines.back(), nullptr, false);
+    return j.is_object() && j.contains("frame") ? j["frame"].get<int>() : -1;
+  };
   // The first 20 frames take under a second of recorded time; a loaded machine may take longer.
-  ASSERT_TRUE(c.wait_until([&] { return testing::count_lines(out) >= 20; }, 120)) << testing::slurp(err);
+  ASSERT_TRUE(c.wait_until([&] { return last_frame_out() == kBeforeGap - 1; }, 120))
+      << testing::count_lines(out) << " lines, the last of frame " << last_frame_out() << "; "
+      << testing::slurp(err);
   std::this_thread::sleep_for(std::chrono::duration<double>(testing::scaled(2.0)));  // in the gap
   const auto t0 = std::chrono::steady_clock::now();
   c.signal(SIGTERM);
@@ -333,7 +348,20 @@ TEST(Faults, SignalDuringAGapInPacedReplay) {
   EXPECT_EQ(code, 130) << e;
   EXPECT_LT(s, testing::scaled(10.0)) << e;  // not the rest of the gap
   const auto events = valid_json_lines(out);
-  EXPECT_EQ(events.size(), 20u);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back()["frame"], kBeforeGap - 1);  // nothing from after the gap
+  unsigned long long replayed = 0, corrupt = 0, loops = 0, dropped = 0;
+  const auto at = e.find("replayed ");
+  ASSERT_NE(at, std::string::npos) << e;
+  ASSERT_EQ(std::sscanf(e.c_str() + at, "replayed %llu frames (%llu corrupt skipped, %llu loops, %llu dropped)",
+                        &replayed, &corrupt, &loops, &dropped),
+            4)
+      << e;
+  EXPECT_EQ(replayed, events.size()) << e;
+  EXPECT_EQ(events.size() + dropped, static_cast<std::size_t>(kBeforeGap)) << e;
+  if (testing::time_scale() == 1.0) {
+    EXPECT_EQ(dropped, 0u) << e;
+  }
   EXPECT_NE(e.find("interrupted"), std::string::npos) << e;
 }
 
