@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "test_support.hpp"
 #include "unstack/synth/generator.hpp"
 #include "unstack/synth/ground_truth.hpp"
 
@@ -246,11 +247,19 @@ std::vector<std::string> plausibility(const Scene& s) {
 
 // 60 seeds per kind: no interpenetration, every object at rest, links match the contacts.
 TEST(Scenes, GeneratedScenesArePhysicallyPlausible) {
+  // Under a sanitizer (time_scale() > 1) the generator still builds all 240 scenes, and the
+  // checker (this test's own sampling of every surface: nearly all of its time, 23 s in Release
+  // and over 40 minutes under ASan + UBSan, the suite's long pole) looks at every 20th seed of
+  // each kind; the counts below scale with the scenes checked. The Release suite checks every
+  // scene.
+  const std::uint64_t every = unstack::testing::time_scale() > 1.0 ? 20 : 1;
   std::map<SupportType, int> seen;
-  int two_supporters = 0, several_levels = 0;
+  int two_supporters = 0, several_levels = 0, checked = 0;
   for (auto kind : {SceneKind::kStack, SceneKind::kSide, SceneKind::kContain, SceneKind::kMixed}) {
     for (std::uint64_t seed = 0; seed < 60; ++seed) {
       const Scene s = generate_scene(seed, kind);
+      if (seed % every != 0) continue;
+      ++checked;
       for (const auto& problem : plausibility(s)) {
         ADD_FAILURE() << to_string(kind) << " seed " << seed << ": " << problem;
       }
@@ -278,11 +287,12 @@ TEST(Scenes, GeneratedScenesArePhysicallyPlausible) {
       }
     }
   }
-  EXPECT_GT(seen[SupportType::kBelow], 200);
-  EXPECT_GT(seen[SupportType::kSide], 40);
-  EXPECT_GT(seen[SupportType::kContain], 40);
-  EXPECT_GT(two_supporters, 20);
-  EXPECT_GT(several_levels, 10);
+  const double share = checked / 240.0;
+  EXPECT_GT(seen[SupportType::kBelow], 200 * share);
+  EXPECT_GT(seen[SupportType::kSide], 40 * share);
+  EXPECT_GT(seen[SupportType::kContain], 40 * share);
+  EXPECT_GT(two_supporters, 20 * share);
+  EXPECT_GT(several_levels, 10 * share);
 }
 
 // The checker itself finds a floating object, an interpenetration and an unrecorded support.
