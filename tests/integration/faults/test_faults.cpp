@@ -39,6 +39,7 @@ std::vector<nlohmann::json> valid_json_lines(const fs::path& path) {
   return out;
 }
 
+/// `s` split at white space (the arguments of a command line without quoting).
 std::vector<std::string> args_of(const std::string& s) {
   std::vector<std::string> v;
   std::istringstream in(s);
@@ -94,13 +95,13 @@ TEST(Faults, SignalDuringReplayLeavesValidJsonLines) {
   }
 }
 
-/// A copy of `src` (symlinks) where every entry after the `k`-th depth frame is `gap_s` later.
 /// ":" + this process's LD_LIBRARY_PATH, or "" (the tsan step puts an instrumented oneTBB there).
 std::string inherited_library_path() {
   const char* p = std::getenv("LD_LIBRARY_PATH");
   return p != nullptr && *p != '\0' ? std::string(":") + p : std::string();
 }
 
+/// A copy of `src` (symlinks) where every entry after the `k`-th depth frame is `gap_s` later.
 fs::path dump_with_gap(const fs::path& src, const fs::path& dst, int k, double gap_s) {
   fs::create_directories(dst);
   std::ifstream in(src / "INDEX.txt");
