@@ -103,6 +103,14 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
   // Live: every frame output or counted as dropped.
   EXPECT_EQ(live_stats["frames"].get<int>() + live_stats["dropped"].get<int>(), 300) << live_stats.dump();
   ASSERT_EQ(replay.size(), 4u) << "first plan + three re-plans";
+  // Under a sanitizer a loaded machine can still leave live mode behind the slowed dump: it then
+  // drops frames (counted, checked above), its incremental segmentation sees another frame
+  // history, and its region ids and plans may differ from replay's. Equal plans are the claim
+  // only for a live run that kept up (every Release run; a sanitizer run on a quiet machine:
+  // docs/HARDENING.md, Session 7).
+  if (testing::time_scale() > 1.0 && live_stats["dropped"].get<int>() > 0) {
+    GTEST_SKIP() << "live dropped " << live_stats["dropped"] << " frames under a sanitizer: plans not compared";
+  }
   ASSERT_EQ(live.size(), replay.size());
   for (std::size_t k = 0; k < replay.size(); ++k) {
     EXPECT_EQ(live[k]["order"], replay[k]["order"]) << "plan " << k;
