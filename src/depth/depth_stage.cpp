@@ -14,6 +14,9 @@
 #include <emmintrin.h>
 #include <xmmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#include <immintrin.h>
+#endif
 
 #include "unstack/core/error.hpp"
 
@@ -30,8 +33,10 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 /// per element as the SSE2 code, so the results are bit-identical on either path.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define UNSTACK_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#define UNSTACK_AVX2_DISPATCH 1
 #else
 #define UNSTACK_VECTOR_CLONES
+#define UNSTACK_AVX2_DISPATCH 0
 #endif
 
 /// Scratch buffers reused across calls on one thread (no allocation per frame after the first).
@@ -777,6 +782,86 @@ inline void normals4(const Point3f* c, std::ptrdiff_t R, std::ptrdiff_t RW, floa
             blend(ok, _mm_mul_ps(nz, inv), nan));
 }
 #endif
+#if UNSTACK_AVX2_DISPATCH
+#define UNSTACK_AVX2 __attribute__((target("avx2")))
+/// load_xyz of the eight Point3f at p: pixels 0-3 in the low 128-bit lane, 4-7 in the high one
+/// (the same in-lane shuffles as load_xyz).
+UNSTACK_AVX2 inline void load_xyz8(const Point3f* p, __m256& X, __m256& Y, __m256& Z) {
+  const float* f = reinterpret_cast<const float*>(p);
+  const __m256 a0 = _mm256_loadu2_m128(f + 12, f), a1 = _mm256_loadu2_m128(f + 16, f + 4);
+  const __m256 a2 = _mm256_loadu2_m128(f + 20, f + 8);
+  const __m256 tx = _mm256_shuffle_ps(a1, a2, _MM_SHUFFLE(1, 1, 2, 2));
+  X = _mm256_shuffle_ps(a0, tx, _MM_SHUFFLE(2, 0, 3, 0));
+  const __m256 t1 = _mm256_shuffle_ps(a0, a1, _MM_SHUFFLE(0, 0, 1, 1));
+  const __m256 t2 = _mm256_shuffle_ps(a1, a2, _MM_SHUFFLE(2, 2, 3, 3));
+  Y = _mm256_shuffle_ps(t1, t2, _MM_SHUFFLE(2, 0, 2, 0));
+  const __m256 t3 = _mm256_shuffle_ps(a0, a1, _MM_SHUFFLE(1, 1, 2, 2));
+  Z = _mm256_shuffle_ps(t3, a2, _MM_SHUFFLE(3, 0, 2, 0));
+}
+UNSTACK_AVX2 inline void store_xyz8(float* f, __m256 X, __m256 Y, __m256 Z) {
+  store_xyz(f, _mm256_castps256_ps128(X), _mm256_castps256_ps128(Y), _mm256_castps256_ps128(Z));
+  store_xyz(f + 12, _mm256_extractf128_ps(X, 1), _mm256_extractf128_ps(Y, 1),
+            _mm256_extractf128_ps(Z, 1));
+}
+UNSTACK_AVX2 inline __m256 blend8(__m256 mask, __m256 a, __m256 b) {
+  return _mm256_or_ps(_mm256_and_ps(mask, a), _mm256_andnot_ps(mask, b));
+}
+/// |z - cz| < lim (normals4's `near`).
+UNSTACK_AVX2 inline __m256 near8(__m256 z, __m256 cz, __m256 absmask, __m256 lim) {
+  return _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(z, cz), absmask), lim, _CMP_LT_OS);
+}
+/// normals4 on eight pixels: the same IEEE single operations per lane (no FMA), so the same bits.
+UNSTACK_AVX2 inline void normals8(const Point3f* c, std::ptrdiff_t R, std::ptrdiff_t RW, float* out) {
+  __m256 cx, cy, cz, lx, ly, lz, hx, hy, hz, ux, uy, uz, dx, dy, dz;
+  load_xyz8(c, cx, cy, cz);
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 valid = _mm256_cmp_ps(cz, zero, _CMP_GT_OS);
+  if (_mm256_movemask_ps(valid) == 0) return;  // out already NaN
+  load_xyz8(c - R, lx, ly, lz);
+  load_xyz8(c + R, hx, hy, hz);
+  load_xyz8(c - RW, ux, uy, uz);
+  load_xyz8(c + RW, dx, dy, dz);
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 d0 = _mm256_sub_ps(cz, _mm256_set1_ps(0.4f));
+  const __m256 lim = _mm256_add_ps(
+      _mm256_mul_ps(_mm256_set1_ps(4.0f),
+                    _mm256_add_ps(_mm256_set1_ps(0.0012f),
+                                  _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.0019f), d0), d0))),
+      _mm256_set1_ps(0.01f));
+  const __m256 cxl = near8(lz, cz, absmask, lim), cxh = near8(hz, cz, absmask, lim);
+  const __m256 cyl = near8(uz, cz, absmask, lim), cyh = near8(dz, cz, absmask, lim);
+  __m256 ok = _mm256_and_ps(valid, _mm256_and_ps(_mm256_or_ps(cxl, cxh), _mm256_or_ps(cyl, cyh)));
+  const __m256 tx0 = _mm256_sub_ps(blend8(cxh, hx, cx), blend8(cxl, lx, cx));
+  const __m256 tx1 = _mm256_sub_ps(blend8(cxh, hy, cy), blend8(cxl, ly, cy));
+  const __m256 tx2 = _mm256_sub_ps(blend8(cxh, hz, cz), blend8(cxl, lz, cz));
+  const __m256 ty0 = _mm256_sub_ps(blend8(cyh, dx, cx), blend8(cyl, ux, cx));
+  const __m256 ty1 = _mm256_sub_ps(blend8(cyh, dy, cy), blend8(cyl, uy, cy));
+  const __m256 ty2 = _mm256_sub_ps(blend8(cyh, dz, cz), blend8(cyl, uz, cz));
+  const __m256 nx = _mm256_sub_ps(_mm256_mul_ps(ty1, tx2), _mm256_mul_ps(ty2, tx1));
+  const __m256 ny = _mm256_sub_ps(_mm256_mul_ps(ty2, tx0), _mm256_mul_ps(ty0, tx2));
+  const __m256 nz = _mm256_sub_ps(_mm256_mul_ps(ty0, tx1), _mm256_mul_ps(ty1, tx0));
+  const __m256 len2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, nx), _mm256_mul_ps(ny, ny)),
+                                    _mm256_mul_ps(nz, nz));
+  ok = _mm256_and_ps(ok, _mm256_cmp_ps(len2, _mm256_set1_ps(1e-24f), _CMP_GT_OS));
+  if (_mm256_movemask_ps(ok) == 0) return;
+  __m256 inv = _mm256_div_ps(_mm256_set1_ps(1.0f), _mm256_sqrt_ps(len2));
+  const __m256 facing = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, cx), _mm256_mul_ps(ny, cy)),
+                                      _mm256_mul_ps(nz, cz));
+  const __m256 flip =
+      _mm256_and_ps(_mm256_cmp_ps(facing, zero, _CMP_GT_OS), _mm256_set1_ps(-0.0f));
+  inv = _mm256_xor_ps(inv, flip);
+  const __m256 nan = _mm256_set1_ps(kNaN);
+  store_xyz8(out, blend8(ok, _mm256_mul_ps(nx, inv), nan), blend8(ok, _mm256_mul_ps(ny, inv), nan),
+             blend8(ok, _mm256_mul_ps(nz, inv), nan));
+}
+/// normals8 over an interior row from x while x + 7 + R < w; returns the first pixel not done.
+UNSTACK_AVX2 int normals_row8(const Point3f* row, int x, int w, std::ptrdiff_t R, std::ptrdiff_t RW,
+                              Point3f* out) {
+  for (; x + 7 + R < w; x += 8) normals8(row + x, R, RW, reinterpret_cast<float*>(out + x));
+  return x;
+}
+#undef UNSTACK_AVX2
+#endif
 }  // namespace
 
 namespace {
@@ -786,6 +871,9 @@ UNSTACK_VECTOR_CLONES NormalImage normals_of(const Cloud& cloud, int radius) {
   const Point3f* p = cloud.data();
   const auto W = static_cast<std::ptrdiff_t>(w);
   const std::ptrdiff_t R = radius, RW = radius * W;
+#if UNSTACK_AVX2_DISPATCH
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+#endif
   // One pixel: `lo`/`hi` are the neighbours along x and y (nullptr outside the image). A
   // neighbour counts when it lies on the centre's surface (|dz| < 4 sigma_z + 1 cm; NaN
   // compares false); each tangent is the central difference when both sides count, else the
@@ -822,7 +910,11 @@ UNSTACK_VECTOR_CLONES NormalImage normals_of(const Cloud& cloud, int radius) {
     // Interior rows: four pixels at a time, the same operations in the same order per lane as
     // normal_at (bit-identical results), then the scalar code for the rest of the row.
     if (has_u && has_d && radius >= 0) {
-      for (x = radius; x + 3 + radius < w; x += 4) {
+      x = radius;
+#if UNSTACK_AVX2_DISPATCH
+      if (avx2) x = normals_row8(row, x, w, R, RW, out);
+#endif
+      for (; x + 3 + radius < w; x += 4) {
         normals4(row + x, R, RW, reinterpret_cast<float*>(out + x));
       }
       for (int xs = 0; xs < radius && xs < w; ++xs) {

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <limits>
 #include <random>
 
 #include "test_support.hpp"
@@ -97,6 +99,65 @@ TEST(DepthStage, NormalsAndGravityOfATiltedPlane) {
 }
 
 // With an accelerometer reading, gravity comes from it (rotated into the RGB frame).
+/// compute_normals' per-pixel rule written out in scalar code (no vector paths).
+Point3f reference_normal(const Cloud& cloud, int x, int y, int r) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Point3f c = cloud.at(x, y);
+  if (!(c.z > 0.0f)) return {nan, nan, nan};
+  const float dz = c.z - 0.4f;
+  const float lim = 4.0f * (0.0012f + 0.0019f * dz * dz) + 0.01f;
+  auto near = [&](int xx, int yy) {
+    return xx >= 0 && yy >= 0 && xx < cloud.width() && yy < cloud.height() &&
+           std::abs(cloud.at(xx, yy).z - c.z) < lim;
+  };
+  const bool xl = near(x - r, y), xh = near(x + r, y), yl = near(x, y - r), yh = near(x, y + r);
+  if (!(xl || xh) || !(yl || yh)) return {nan, nan, nan};
+  const Point3f ax = xl ? cloud.at(x - r, y) : c, bx = xh ? cloud.at(x + r, y) : c;
+  const Point3f ay = yl ? cloud.at(x, y - r) : c, by = yh ? cloud.at(x, y + r) : c;
+  const float tx0 = bx.x - ax.x, tx1 = bx.y - ax.y, tx2 = bx.z - ax.z;
+  const float ty0 = by.x - ay.x, ty1 = by.y - ay.y, ty2 = by.z - ay.z;
+  const float nx = ty1 * tx2 - ty2 * tx1, ny = ty2 * tx0 - ty0 * tx2, nz = ty0 * tx1 - ty1 * tx0;
+  const float len2 = nx * nx + ny * ny + nz * nz;
+  if (!(len2 > 1e-24f)) return {nan, nan, nan};
+  float inv = 1.0f / std::sqrt(len2);
+  if (nx * c.x + ny * c.y + nz * c.z > 0) inv = -inv;
+  return {nx * inv, ny * inv, nz * inv};
+}
+
+TEST(DepthStage, NormalsBitIdenticalToTheScalarRule) {
+  // 49 columns: the interior of each row is covered by the 8-wide (AVX2 when available), 4-wide
+  // and scalar loops; holes, zeros and depth steps exercise every branch of the rule.
+  const int w = 49, h = 23;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Point3f> p(static_cast<std::size_t>(w * h));
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      float z = 1.0f + 0.002f * static_cast<float>(x) + 0.05f * std::sin(0.3f * static_cast<float>(y));
+      z += 0.003f * u(rng) + (x > 30 ? 0.2f : 0.0f);
+      const float roll = u(rng);
+      if (roll < 0.08f) z = std::numeric_limits<float>::quiet_NaN();
+      else if (roll < 0.12f) z = 0.0f;
+      p[static_cast<std::size_t>(y * w + x)] = {(static_cast<float>(x) - 24.0f) * z / 525.0f,
+                                                (static_cast<float>(y) - 11.0f) * z / 525.0f, z};
+    }
+  }
+  const Cloud cloud(w, h, std::move(p));
+  for (int r = 1; r <= 3; ++r) {
+    const NormalImage n = compute_normals(cloud, r);
+    int with_normal = 0;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const Point3f want = reference_normal(cloud, x, y, r);
+        const Point3f got = n.at(x, y);
+        EXPECT_EQ(std::memcmp(&want, &got, sizeof(Point3f)), 0) << "r " << r << " at " << x << "," << y;
+        with_normal += std::isfinite(want.x) ? 1 : 0;
+      }
+    }
+    EXPECT_GT(with_normal, w * h / 3) << "r " << r;
+  }
+}
+
 TEST(DepthStage, GravityFromTheAccelerometerWhenPresent) {
   std::vector<float> depth;
   std::vector<Rgb8> rgb;
