@@ -407,6 +407,35 @@ UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, doubl
 /// validity, in 32-bit unsigned arithmetic: a box sum taken from them is exact (wrap-around
 /// cancels) as long as the box's own sum fits in 32 bits (radius up to ~100 pixels at 10 m).
 constexpr double kFixed = 1e4;  // 0.1 mm
+/// The filter's rule for measured pixels (z > 0: the guided estimate where it is within
+/// smooth_k sigma_z of z, else z) on four pixels at a time from i while all four are measured;
+/// returns the first pixel not written (< end). The same IEEE single operations per lane as the
+/// scalar rule in DepthStage::filter, so the same bits.
+UNSTACK_VECTOR_CLONES std::size_t smooth_measured(const float* d, const float* ga, const float* gm,
+                                                  float smooth_k, float* res, std::size_t i,
+                                                  std::size_t end) {
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps(), tiny = _mm_set1_ps(1e-6f);
+  const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  const __m128 k = _mm_set1_ps(smooth_k);
+  for (; i + 4 <= end; i += 4) {
+    const __m128 z = _mm_loadu_ps(d + i);
+    if (_mm_movemask_ps(_mm_cmpgt_ps(z, zero)) != 15) break;
+    const __m128 wsum = _mm_loadu_ps(gm + i);
+    const __m128 ok = _mm_cmpgt_ps(wsum, tiny);
+    const __m128 est = _mm_and_ps(ok, _mm_div_ps(_mm_loadu_ps(ga + i), wsum));
+    const __m128 dz = _mm_sub_ps(z, _mm_set1_ps(0.4f));
+    const __m128 lim = _mm_mul_ps(
+        k, _mm_add_ps(_mm_set1_ps(0.0012f), _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(0.0019f), dz), dz)));
+    const __m128 use = _mm_and_ps(ok, _mm_cmplt_ps(_mm_and_ps(_mm_sub_ps(est, z), absmask), lim));
+    _mm_storeu_ps(res + i, _mm_or_ps(_mm_and_ps(use, est), _mm_andnot_ps(use, z)));
+  }
+#else
+  (void)d, (void)ga, (void)gm, (void)smooth_k, (void)res;
+#endif
+  return i < end ? i : end;
+}
+
 void integrals(const float* depth, int w, int h, Scratch& s) {
   const auto W1 = static_cast<std::size_t>(w) + 1;
   const std::size_t n1 = W1 * (static_cast<std::size_t>(h) + 1);
@@ -607,8 +636,17 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   std::vector<std::uint32_t> fallback;
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * W;
+    std::size_t scalar_until = o;  // the four pixels where the vector run stopped go one by one
     for (int x = 0; x < w; ++x) {
-      const std::size_t i = o + static_cast<std::size_t>(x);
+      std::size_t i = o + static_cast<std::size_t>(x);
+      if (i >= scalar_until && d[i] > 0.0f) {
+        // Runs of measured pixels four at a time (the same operations as below).
+        const std::size_t j = smooth_measured(d, ga, gm, smooth_k, res, i, o + W);
+        if (j == o + W) break;
+        x += static_cast<int>(j - i);
+        i = j;
+        scalar_until = j + 4;
+      }
       const float z = d[i];
       const float wsum = gm[i];
       const float est = wsum > 1e-6f ? ga[i] / wsum : 0.0f;
