@@ -26,6 +26,11 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
+/// kinect_sigma_z (depth_stage.hpp) in single precision: sigma_z = kSigmaZ0 + kSigmaZ2 (z -
+/// kSigmaZRef)^2. The scalar rules and their vector twins below take these same constants, which
+/// is what keeps their results bit-identical.
+constexpr float kSigmaZ0 = 0.0012f, kSigmaZ2 = 0.0019f, kSigmaZRef = 0.4f;
+
 // ---- fast building blocks (own code, no OpenCV) ----
 
 /// The vector loops below are also compiled for AVX2 and chosen at run time when the CPU has it
@@ -407,6 +412,11 @@ UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, doubl
 /// validity, in 32-bit unsigned arithmetic: a box sum taken from them is exact (wrap-around
 /// cancels) as long as the box's own sum fits in 32 bits (radius up to ~100 pixels at 10 m).
 constexpr double kFixed = 1e4;  // 0.1 mm
+/// A depth's value in the integral images (0 where not measured): integrals and direct_box_sums
+/// add the same values, so their box sums are equal.
+inline std::uint32_t fixed_depth(float z) {
+  return static_cast<std::uint32_t>(static_cast<double>(z > 0.0f ? z : 0.0f) * kFixed + 0.5);
+}
 /// The filter's rule for measured pixels (z > 0: the guided estimate where it is within
 /// smooth_k sigma_z of z, else z) on four pixels at a time from i while all four are measured;
 /// returns the first pixel not written (< end). The same IEEE single operations per lane as the
@@ -424,9 +434,10 @@ UNSTACK_VECTOR_CLONES std::size_t smooth_measured(const float* d, const float* g
     const __m128 wsum = _mm_loadu_ps(gm + i);
     const __m128 ok = _mm_cmpgt_ps(wsum, tiny);
     const __m128 est = _mm_and_ps(ok, _mm_div_ps(_mm_loadu_ps(ga + i), wsum));
-    const __m128 dz = _mm_sub_ps(z, _mm_set1_ps(0.4f));
+    const __m128 dz = _mm_sub_ps(z, _mm_set1_ps(kSigmaZRef));
     const __m128 lim = _mm_mul_ps(
-        k, _mm_add_ps(_mm_set1_ps(0.0012f), _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(0.0019f), dz), dz)));
+        k, _mm_add_ps(_mm_set1_ps(kSigmaZ0),
+                      _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(kSigmaZ2), dz), dz)));
     const __m128 use = _mm_and_ps(ok, _mm_cmplt_ps(_mm_and_ps(_mm_sub_ps(est, z), absmask), lim));
     _mm_storeu_ps(res + i, _mm_or_ps(_mm_and_ps(use, est), _mm_andnot_ps(use, z)));
   }
@@ -452,8 +463,7 @@ void integrals(const float* depth, int w, int h, Scratch& s) {
     std::uint32_t ra = 0, rm = 0;
     ia[0] = im[0] = 0;
     for (std::size_t x = 0; x < W1 - 1; ++x) {
-      const float v = dr[x] > 0.0f ? dr[x] : 0.0f;
-      ra += static_cast<std::uint32_t>(static_cast<double>(v) * kFixed + 0.5);
+      ra += fixed_depth(dr[x]);
       rm += dr[x] > 0.0f ? 1u : 0u;
       ia[x + 1] = pa[x + 1] + ra;
       im[x + 1] = pm[x + 1] + rm;
@@ -486,8 +496,7 @@ int direct_box_sums(const float* depth, int w, int h, int x, int y, int r, doubl
   for (int yy = y0; yy < y1; ++yy) {
     const float* row = depth + static_cast<std::size_t>(yy) * static_cast<std::size_t>(w);
     for (int xx = x0; xx < x1; ++xx) {
-      const float v = row[xx] > 0.0f ? row[xx] : 0.0f;
-      ua += static_cast<std::uint32_t>(static_cast<double>(v) * kFixed + 0.5);
+      ua += fixed_depth(row[xx]);
       um += row[xx] > 0.0f ? 1u : 0u;
     }
   }
@@ -651,8 +660,8 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       const float wsum = gm[i];
       const float est = wsum > 1e-6f ? ga[i] / wsum : 0.0f;
       if (z > 0.0f) {
-        const float dz = z - 0.4f;
-        const float lim = smooth_k * (0.0012f + 0.0019f * dz * dz);
+        const float dz = z - kSigmaZRef;
+        const float lim = smooth_k * (kSigmaZ0 + kSigmaZ2 * dz * dz);
         res[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
       } else if (wmax[i] > 0.0f) {
         if (wsum >= min_support && est > 0.0f) {
@@ -787,12 +796,12 @@ inline void normals4(const Point3f* c, std::ptrdiff_t R, std::ptrdiff_t RW, floa
   load_xyz(c - RW, ux, uy, uz);
   load_xyz(c + RW, dx, dy, dz);
   const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
-  const __m128 d0 = _mm_sub_ps(cz, _mm_set1_ps(0.4f));
+  const __m128 d0 = _mm_sub_ps(cz, _mm_set1_ps(kSigmaZRef));
   // 4 * (0.0012 + 0.0019 * dz * dz) + 0.01, evaluated left to right as in normal_at.
   const __m128 lim = _mm_add_ps(
       _mm_mul_ps(_mm_set1_ps(4.0f),
-                 _mm_add_ps(_mm_set1_ps(0.0012f),
-                            _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(0.0019f), d0), d0))),
+                 _mm_add_ps(_mm_set1_ps(kSigmaZ0),
+                            _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(kSigmaZ2), d0), d0))),
       _mm_set1_ps(0.01f));
   auto near = [&](__m128 z) { return _mm_cmplt_ps(_mm_and_ps(_mm_sub_ps(z, cz), absmask), lim); };
   const __m128 cxl = near(lz), cxh = near(hz), cyl = near(uz), cyh = near(dz);
@@ -860,11 +869,11 @@ UNSTACK_AVX2 inline void normals8(const Point3f* c, std::ptrdiff_t R, std::ptrdi
   load_xyz8(c - RW, ux, uy, uz);
   load_xyz8(c + RW, dx, dy, dz);
   const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
-  const __m256 d0 = _mm256_sub_ps(cz, _mm256_set1_ps(0.4f));
+  const __m256 d0 = _mm256_sub_ps(cz, _mm256_set1_ps(kSigmaZRef));
   const __m256 lim = _mm256_add_ps(
       _mm256_mul_ps(_mm256_set1_ps(4.0f),
-                    _mm256_add_ps(_mm256_set1_ps(0.0012f),
-                                  _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.0019f), d0), d0))),
+                    _mm256_add_ps(_mm256_set1_ps(kSigmaZ0),
+                                  _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(kSigmaZ2), d0), d0))),
       _mm256_set1_ps(0.01f));
   const __m256 cxl = near8(lz, cz, absmask, lim), cxh = near8(hz, cz, absmask, lim);
   const __m256 cyl = near8(uz, cz, absmask, lim), cyh = near8(dz, cz, absmask, lim);
@@ -918,8 +927,8 @@ UNSTACK_VECTOR_CLONES NormalImage normals_of(const Cloud& cloud, int radius) {
   // one-sided difference that does.
   auto normal_at = [](const Point3f& c, const Point3f* xl, const Point3f* xh, const Point3f* yl,
                       const Point3f* yh, Point3f& out) {
-    const float dz = c.z - 0.4f;
-    const float lim = 4.0f * (0.0012f + 0.0019f * dz * dz) + 0.01f;
+    const float dz = c.z - kSigmaZRef;
+    const float lim = 4.0f * (kSigmaZ0 + kSigmaZ2 * dz * dz) + 0.01f;
     const bool cxl = xl && std::abs(xl->z - c.z) < lim, cxh = xh && std::abs(xh->z - c.z) < lim;
     const bool cyl = yl && std::abs(yl->z - c.z) < lim, cyh = yh && std::abs(yh->z - c.z) < lim;
     if (!(cxl || cxh) || !(cyl || cyh)) return;
