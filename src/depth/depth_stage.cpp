@@ -36,7 +36,11 @@ constexpr float kSigmaZ0 = 0.0012f, kSigmaZ2 = 0.0019f, kSigmaZRef = 0.4f;
 /// The vector loops below are also compiled for AVX2 and chosen at run time when the CPU has it
 /// (the project builds for baseline x86-64). AVX2 without FMA: the same IEEE single operations
 /// per element as the SSE2 code, so the results are bit-identical on either path.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+/// Not under ThreadSanitizer: GCC's resolver of a target_clones function is an IFUNC that the
+/// dynamic loader runs while relocating the program, before TSan's runtime is set up, and the
+/// instrumented resolver crashes there (every program linking this file died with SIGSEGV in
+/// `window_max_min [clone .resolver]` before main). ASan and UBSan builds keep the clones.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
 #define UNSTACK_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #define UNSTACK_AVX2_DISPATCH 1
 #else
