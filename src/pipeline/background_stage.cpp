@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "unstack/pipeline/opencv_loops.hpp"
+
 namespace unstack::pipeline {
 
 namespace {
@@ -65,9 +67,10 @@ struct BackgroundStage::Shared {
     // a frame that needs them and the re-segmentation takes what is left (the frame path's
     // latency does not depend on it). Best effort: without permission the nice value stays.
     ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kBackgroundNice);
-    // The job runs inside a one-thread arena: OpenCV's parallel loops (TBB in Debian's build) stay
-    // on this thread instead of flooding the runner's arena with tasks that the frame path's
-    // would queue behind (seen: frames held up for the whole re-segmentation).
+    // The job runs inside a one-thread arena: OpenCV's parallel loops stay on this thread
+    // (opencv_loops.hpp: they run in their caller's arena) instead of flooding the graph's
+    // workers with tasks that the frame path's would queue behind (seen: frames held up for the
+    // whole re-segmentation).
     oneapi::tbb::task_arena serial(1, 1);
     std::unique_lock lock(m);
     for (;;) {
@@ -145,7 +148,10 @@ void BackgroundStage::process(FrameContext& ctx) {
       std::lock_guard lock(s.m);
       if (s.pending) ctx.count("scene_jobs_superseded");
       s.pending = std::move(job);
-      if (!s.worker.joinable()) s.worker = std::thread([&s] { s.work(); });
+      if (!s.worker.joinable()) {
+        use_caller_arena_for_opencv_loops();  // the job's arena then holds OpenCV's loops too
+        s.worker = std::thread([&s] { s.work(); });
+      }
       s.cv.notify_all();
       ctx.count("scene_jobs");
     }

@@ -19,6 +19,8 @@
 #include <mutex>
 #include <thread>
 
+#include "unstack/pipeline/opencv_loops.hpp"
+
 namespace unstack::pipeline {
 
 namespace {
@@ -100,6 +102,7 @@ void finish_result(RunResult& r, const Profiler& profiler, Clock::time_point sta
 
 RunResult run_sequential(FrameSource& source, const Pipeline& pipeline, const Sink& sink,
                          const RunOptions& o) {
+  use_caller_arena_for_opencv_loops();
   RunResult r;
   r.runner = RunnerKind::kSequential;
   r.threads = 1;
@@ -161,6 +164,7 @@ struct Waiting {
 
 RunResult run_graph(FrameSource& source, const Pipeline& pipeline, const Sink& sink,
                     const RunOptions& o) {
+  use_caller_arena_for_opencv_loops();  // before any thread of the run starts
   RunResult r;
   r.runner = RunnerKind::kGraph;
   r.threads = o.threads > 0 ? o.threads

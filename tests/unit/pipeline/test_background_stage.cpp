@@ -1,7 +1,11 @@
 // BackgroundStage: a job never holds up the frames behind it, is published on a later frame with
 // its fields, counters and timings, a waiting job is superseded by a newer one, a job's error
-// fails a later frame, sync mode publishes on the trigger frame. Every wait is bounded.
+// fails a later frame, sync mode publishes on the trigger frame, OpenCV's parallel loops in a
+// job stay on the job's thread. Every wait is bounded.
 #include <gtest/gtest.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <opencv2/core/utility.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -13,6 +17,7 @@
 
 #include "test_support.hpp"
 #include "unstack/pipeline/background_stage.hpp"
+#include "unstack/pipeline/opencv_loops.hpp"
 #include "unstack/pipeline/runner.hpp"
 
 namespace unstack::pipeline {
@@ -245,6 +250,91 @@ TEST(BackgroundStage, SyncModePublishesOnTheTriggerFrame) {
     EXPECT_FALSE(events[i].contains("bg_job"));
   }
   EXPECT_EQ(ran, (std::vector<std::uint64_t>{0, 5, 10}));
+}
+
+// A job stage that runs an OpenCV parallel loop and records, for every stripe, the thread and
+// the size of the arena it ran in.
+struct OpenCvLoop {
+  static constexpr bool kStateful = true;
+  std::mutex* m = nullptr;
+  std::vector<std::thread::id>* stage_threads = nullptr;
+  std::vector<std::thread::id>* stripe_threads = nullptr;
+  std::vector<int>* stripe_concurrency = nullptr;
+  std::atomic<int>* finished = nullptr;
+  std::string_view name() const { return "opencv_loop"; }
+  void process(FrameContext& ctx) {
+    {
+      std::lock_guard lock(*m);
+      stage_threads->push_back(std::this_thread::get_id());
+    }
+    cv::parallel_for_(cv::Range(0, 64), [&](const cv::Range& r) {
+      volatile double sink = 0;  // a little work per stripe, so that idle workers could steal
+      for (int i = r.start * 20000; i < r.end * 20000; ++i) sink = sink + i;
+      std::lock_guard lock(*m);
+      stripe_threads->push_back(std::this_thread::get_id());
+      stripe_concurrency->push_back(oneapi::tbb::this_task_arena::max_concurrency());
+    });
+    ctx.put(Out{ctx.frame().sequence()});
+    ++*finished;
+  }
+};
+
+// With OpenCV's own backend the loop ran in OpenCV's arena (as large as the machine) on the
+// graph's workers; now it runs in the job's one-thread arena, so on the job's thread alone.
+TEST(BackgroundStage, OpenCvLoopsInAJobRunOnTheJobThread) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "needs 2 cores to tell arenas apart";
+  std::mutex m;
+  std::vector<std::thread::id> stage_threads, stripe_threads;
+  std::vector<int> stripe_concurrency;
+  std::atomic<int> finished{0};
+  Pipeline inner;
+  inner.add(OpenCvLoop{&m, &stage_threads, &stripe_threads, &stripe_concurrency, &finished});
+  Pipeline p;
+  p.add(BackgroundStage(
+      "bg", std::move(inner), [](const FrameContext& c) { return c.frame().sequence() % 4 == 0; },
+      publish, true));
+  Frames src(12);
+  const auto r = run(
+      src, p,
+      [&](const FrameContext&) {
+        // Hold frames back until the job of their trigger finished: jobs are not superseded.
+        const auto until = std::chrono::steady_clock::now() +
+                           std::chrono::duration<double>(testing::scaled(10.0));
+        while (finished.load() < 1 && std::chrono::steady_clock::now() < until) {
+          std::this_thread::sleep_for(1ms);
+        }
+      },
+      graph_options());
+  ASSERT_FALSE(r.error);
+  std::lock_guard lock(m);
+  ASSERT_FALSE(stage_threads.empty());
+  ASSERT_EQ(stripe_threads.size(), 64 * stage_threads.size());
+  for (std::size_t i = 0; i < stripe_threads.size(); ++i) {
+    EXPECT_EQ(stripe_threads[i], stage_threads[i / 64]) << "stripe " << i % 64;
+    EXPECT_EQ(stripe_concurrency[i], 1) << "stripe " << i % 64;
+  }
+}
+
+// Outside any pipeline: the loop takes the size of the arena it is called in.
+TEST(OpenCvLoops, RunInTheCallersArena) {
+  use_caller_arena_for_opencv_loops();
+  use_caller_arena_for_opencv_loops();  // idempotent
+  for (const int size : {1, 3}) {
+    oneapi::tbb::task_arena arena(size, size == 1 ? 1 : 0);
+    std::mutex m;
+    std::vector<int> concurrency;
+    int threads_seen_by_opencv = 0;
+    arena.execute([&] {
+      threads_seen_by_opencv = cv::getNumThreads();
+      cv::parallel_for_(cv::Range(0, 16), [&](const cv::Range&) {
+        std::lock_guard lock(m);
+        concurrency.push_back(oneapi::tbb::this_task_arena::max_concurrency());
+      });
+    });
+    EXPECT_EQ(threads_seen_by_opencv, size);
+    ASSERT_EQ(concurrency.size(), 16u);
+    for (const int c : concurrency) EXPECT_EQ(c, size);
+  }
 }
 
 }  // namespace
