@@ -1,8 +1,9 @@
 // The live driver makes the same plans as replay: a synthetic 300-frame sequence with three scene
 // changes (docs/SYNTH.md) is written as a fakenect dump, played through `unstack live` under
 // Debian's fakenect (paced like a Kinect: frames may be dropped, and every drop is counted) and
-// through `unstack replay` as fast as possible (nothing dropped). The target is named by a pixel,
-// as a user would: labels do not travel through libfreenect. Every command runs under `timeout`.
+// through `unstack replay` as fast as possible (nothing dropped) from the frame live's first scene
+// came from. The target is named by a pixel, as a user would: labels do not travel through
+// libfreenect. Every command runs under `timeout`.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -79,11 +80,6 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
   }
   const std::string spec = "--target px:" + std::to_string(px) + "," + std::to_string(py);
 
-  ASSERT_EQ(sh(std::string(UNSTACK_EXE) + " replay " + dump.string() + " " + spec + " --events " +
-                   (t / "replay.jsonl").string() + " --stats " + (t / "replay.json").string() +
-                   " 2>" + (t / "replay.err").string(),
-               600),
-            0);
   // Under a sanitizer fakenect plays the dump time_scale() times slower, so live mode drops about
   // as much as a Release build does at the recorded rate (it dropped most frames otherwise, and
   // planned on other frames than replay).
@@ -93,15 +89,32 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
                    (t / "live.json").string() + " >/dev/null 2>" + (t / "live.err").string(),
                600),
             0);
-  const auto replay = read_lines(t / "replay.jsonl");
   const auto live = read_lines(t / "live.jsonl");
-  nlohmann::json live_stats, replay_stats;
+  nlohmann::json live_stats;
   std::ifstream(t / "live.json") >> live_stats;
-  std::ifstream(t / "replay.json") >> replay_stats;
-  EXPECT_EQ(replay_stats["dropped"], 0);
-  EXPECT_EQ(replay_stats["frames"], 300);
   // Live: every frame output or counted as dropped.
   EXPECT_EQ(live_stats["frames"].get<int>() + live_stats["dropped"].get<int>(), 300) << live_stats.dump();
+  ASSERT_FALSE(live.empty());
+  // The scene of live's first plan comes from the first frame its scene job took: frame 0 on a
+  // quiet machine, a later one when live was still starting as the first frames came (seen on a
+  // loaded machine: frame 1, its first plan at frame 42). Segmenting another frame of the noisy
+  // rendering gives other region ids, and the incremental segmentations after each change build
+  // on that one, so replay starts from the same frame (`--seek`; its later scene jobs are on the
+  // same frames, the settled frames after each change). Replay from frame 1 gave live's plans
+  // exactly there.
+  const int first = live.front().value("scene_from", 0);
+  ASSERT_GE(first, 0);
+  ASSERT_LT(first, 30) << "live's first scene is from frame " << first;
+  ASSERT_EQ(sh(std::string(UNSTACK_EXE) + " replay " + dump.string() + " --seek " + std::to_string(first) +
+                   " " + spec + " --events " + (t / "replay.jsonl").string() + " --stats " +
+                   (t / "replay.json").string() + " 2>" + (t / "replay.err").string(),
+               600),
+            0);
+  const auto replay = read_lines(t / "replay.jsonl");
+  nlohmann::json replay_stats;
+  std::ifstream(t / "replay.json") >> replay_stats;
+  EXPECT_EQ(replay_stats["dropped"], 0);
+  EXPECT_EQ(replay_stats["frames"], 300 - first);
   ASSERT_EQ(replay.size(), 4u) << "first plan + three re-plans";
   // Under a sanitizer a loaded machine can still leave live mode behind the slowed dump: it then
   // drops frames (counted, checked above), its incremental segmentation sees another frame
@@ -113,7 +126,7 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
   }
   ASSERT_EQ(live.size(), replay.size());
   for (std::size_t k = 0; k < replay.size(); ++k) {
-    EXPECT_EQ(live[k]["order"], replay[k]["order"]) << "plan " << k;
+    EXPECT_EQ(live[k]["order"], replay[k]["order"]) << "plan " << k << " (live's scenes from frame " << first << ")";
   }
 }
 
