@@ -75,7 +75,7 @@ if [ "$do_tsan" = "1" ]; then
   cmake --preset tsan >/dev/null
   # Debian's libtbb.so is not built with -fsanitize=thread: the flow graph's hand-overs would be
   # invisible to TSan. scripts/tbb-tsan.sh builds an instrumented libtbb.so.12 of the same
-  # version from Debian's source archive (about 4 min); the tests run with it first on
+  # version from Debian's source archive (about 1 min here); the tests run with it first on
   # LD_LIBRARY_PATH, so tsan.supp names no oneTBB frame (docs/HARDENING.md, "Sanitizers").
   # Both are exported before the build: gtest discovery runs every test program once.
   scripts/tbb-tsan.sh build-tsan/tbb-tsan
