@@ -33,8 +33,7 @@ class CallerArenaBackend final : public cv::parallel::ParallelForAPI {
   [[nodiscard]] int getNumThreads() const override {
     return oneapi::tbb::this_task_arena::max_concurrency();
   }
-  // OpenCV itself runs loops inline when cv::setNumThreads(0 or 1) was called; any other count
-  // is the arena's business here (its size is the runner's `threads`).
+  // Recorded only: the size of the arena the loop runs in (the runner's `threads`) decides.
   int setNumThreads(int n) override { return std::exchange(requested_, n); }
   [[nodiscard]] const char* getName() const override { return "unstack: caller's oneTBB arena"; }
 

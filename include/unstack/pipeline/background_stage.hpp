@@ -18,8 +18,9 @@
 // at a lower scheduling priority (nice +5) than the runner's threads, so that the frame path
 // preempts it; inside it, a one-thread oneTBB arena keeps the parallel loops of the job on that
 // thread (OpenCV's too: opencv_loops.hpp). The job touches only the inner stages and its own
-// context copy; the hand-over is one mutex. drain() drops a waiting job and waits for the running one (the runners
-// call it after the last frame; no result is published after it); the destructor joins the worker.
+// context copy; the hand-over is one mutex. drain() drops a waiting job and waits for the
+// running one (the runners call it after the last frame; no result is published after it); the
+// destructor joins the worker.
 #pragma once
 
 #include <functional>

@@ -5,7 +5,7 @@
 // That arena draws on the same oneTBB workers as the pipeline, but ignores the arena its caller
 // runs in: a loop called by the background stage's job, inside the job's one-thread arena, ran
 // on the flow graph's workers all the same (seen under ThreadSanitizer: a graph worker reading a
-// task_group_context on the job thread's stack), and the frame path's tasks queued behind it.
+// task_group_context on the job thread's stack), beside the frame path's tasks.
 //
 // use_caller_arena_for_opencv_loops() replaces OpenCV's parallel_for backend
 // (cv::parallel::setParallelForBackend, OpenCV >= 4.5.2) with one that runs each loop as a
@@ -22,7 +22,8 @@
 // Called once per process (std::call_once) by both runners and by BackgroundStage before they
 // start a thread; calling it again does nothing. OpenCV asks that the backend be replaced before
 // other threads use OpenCV: an application that runs OpenCV on its own threads should call it
-// first, from main(). cv::setNumThreads keeps its meaning: 0 or 1 runs every loop on its caller.
+// first, from main(). cv::setNumThreads(n) reaches the backend only as a number it records: the
+// arena decides (how OpenCV 4.6 treats n = 0 or 1 with a replaced backend is not tested here).
 #pragma once
 
 namespace unstack::pipeline {
