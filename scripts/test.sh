@@ -37,8 +37,9 @@ end() {
 # Clang and its sanitizer / libFuzzer runtimes are needed only by the fuzz step.
 extra=""
 [ "$do_fuzz" = "1" ] && extra="clang libclang-rt-14-dev"
-# curl fetches oneTBB's source from Debian's archive for the tsan step (scripts/tbb-tsan.sh).
-[ "$do_tsan" = "1" ] && extra="$extra curl"
+# curl fetches oneTBB's source from Debian's archive for the tsan step (scripts/tbb-tsan.sh) and
+# tar unpacks it with xz (xz-utils is of "standard" priority: a minimal image can lack it).
+[ "$do_tsan" = "1" ] && extra="$extra curl xz-utils"
 
 begin release
 UNSTACK_EXTRA_PACKAGES="${UNSTACK_EXTRA_PACKAGES:-} $extra" scripts/setup.sh
