@@ -6,6 +6,7 @@
 // convention first: a graspable object k gets 10 (k + 1), the floor, walls, table and hand 1
 // (not scored), so the same scorer serves both.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -131,6 +132,36 @@ LabelImage synth_truth(const LabelImage& ids, const synth::Scene& scene,
   return LabelImage(ids.width(), ids.height(), std::move(t));
 }
 
+/// Each object's score, and (when `depth` is given) its mean depth over its pixels with depth.
+nlohmann::json per_object_json(const std::vector<ObjectScore>& scores, const LabelImage& truth,
+                               const DepthImage& depth,
+                               const std::map<std::uint16_t, std::vector<std::string>>& cats) {
+  std::map<std::uint16_t, std::pair<double, std::size_t>> z;
+  if (depth.size() == truth.size()) {
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const float d = depth.data()[i];
+      if (d > 0 && std::isfinite(d)) {
+        auto& [sum, n] = z[static_cast<std::uint16_t>(truth.data()[i] / 10u)];
+        sum += d;
+        ++n;
+      }
+    }
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const ObjectScore& os : scores) {
+    nlohmann::json o = {{"object", os.object},       {"pixels", os.pixels},
+                        {"best_iou", os.best_iou},   {"best_region", os.best_region},
+                        {"over", os.over},           {"under", os.under},
+                        {"under_with", os.under_with}};
+    if (const auto it = cats.find(os.object); it != cats.end()) o["categories"] = it->second;
+    if (const auto it = z.find(os.object); it != z.end() && it->second.second > 0) {
+      o["mean_depth"] = it->second.first / static_cast<double>(it->second.second);
+    }
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
 std::vector<std::string> expand_sources(const EvalOptions& o) {
   std::vector<std::string> s = o.sources;
   for (int k = 0; k < o.synth_test; ++k) s.push_back("synth:" + std::to_string(10 * k + 9));
@@ -202,11 +233,25 @@ int run_eval(const EvalOptions& o) {
       if (recs.size() > 1) jf["source"] = rec.info().location;
       jf["scene"] = scene;
       jf["category"] = cat;
+      if (synth_rec) {
+        // The support links of the scored objects, in the scorer's object numbers (id + 1).
+        nlohmann::json links = nlohmann::json::array();
+        for (const synth::SupportLink& l :
+             synth_rec->sequence().at(static_cast<int>(idx)).active_links()) {
+          links.push_back({{"supported", l.supported + 1},
+                           {"supporter", l.supporter + 1},
+                           {"type", std::string(synth::to_string(l.type))}});
+        }
+        jf["links"] = links;
+      }
       for (const std::string& m : methods) {
         const double t0 = now_ms();
         LabelImage labels;
+        DepthImage depth;  // ours only: the filled depth, for each object's mean depth
         if (m == "unstack") {
-          labels = segmenter.segment(*f).labels;
+          Segmentation seg = segmenter.segment(*f);
+          labels = std::move(seg.labels);
+          depth = std::move(seg.depth);
         } else {
           // The peers get the raw registered depth as an organised cloud, as PCL users would.
           const DepthStageResult raw = raw_stage.process(*f);
@@ -227,6 +272,7 @@ int run_eval(const EvalOptions& o) {
         const ScoreSummary sum = summarise(s);
         jf[m] = {{"mean_iou", sum.mean_iou}, {"objects", sum.objects}, {"iou50", sum.iou50},
                  {"over", sum.over},         {"under", sum.under},     {"ms", dt}};
+        jf[m]["per_object"] = per_object_json(s, truth, depth, object_categories);
       }
       per_frame.push_back(jf);
     }

@@ -43,6 +43,7 @@ std::vector<ObjectScore> score_osd_objects(const LabelImage& truth, const LabelI
         s.over = true;
       }
     }
+    s.best_region = best;
     if (best) {
       for (const auto& [h, harea] : gt_area) {
         if (h == g) continue;
@@ -50,6 +51,7 @@ std::vector<ObjectScore> score_osd_objects(const LabelImage& truth, const LabelI
         if (it != inter.end() &&
             static_cast<double>(it->second) >= 0.2 * static_cast<double>(harea)) {
           s.under = true;
+          s.under_with.push_back(h);
         }
       }
     }

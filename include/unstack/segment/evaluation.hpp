@@ -21,6 +21,8 @@ struct ObjectScore {
   double best_iou = 0;
   bool over = false;
   bool under = false;
+  std::uint16_t best_region = 0;          ///< 0 when no region overlaps the object
+  std::vector<std::uint16_t> under_with;  ///< the other objects >= 20 % inside best_region
 };
 
 struct ScoreSummary {

@@ -104,6 +104,22 @@ TEST(CmdEvalSegmentSynth, PoolsSeveralSyntheticSources) {
   for (const auto& f : j["per_frame"]) {
     EXPECT_TRUE(f.contains("source"));
     objects += f["unstack"]["objects"].get<int>();
+    // Every scored object is listed, with its categories and mean depth; an under-segmented
+    // one names the objects sharing its best region; the frame's support links are there.
+    const auto& po = f["unstack"]["per_object"];
+    ASSERT_EQ(po.size(), f["unstack"]["objects"].get<std::size_t>());
+    std::size_t with_depth = 0;
+    for (const auto& o : po) {
+      EXPECT_FALSE(o["categories"].empty()) << o;
+      if (o.contains("mean_depth")) {
+        ++with_depth;
+        EXPECT_GT(o["mean_depth"].get<double>(), 0.3) << o;
+        EXPECT_LT(o["mean_depth"].get<double>(), 4.0) << o;
+      }
+      EXPECT_EQ(o["under"].get<bool>(), !o["under_with"].empty()) << o;
+    }
+    EXPECT_GE(10 * with_depth, 9 * po.size());
+    EXPECT_FALSE(f["links"].empty());
   }
   const auto& s = j["summary"]["unstack"];
   EXPECT_EQ(s["overall"]["objects"].get<int>(), objects);

@@ -23,6 +23,8 @@ TEST(Evaluation, ScoresBestIouOverAndUnder) {
   EXPECT_DOUBLE_EQ(s[0].best_iou, 0.5);
   EXPECT_TRUE(s[0].over);
   EXPECT_FALSE(s[0].under);
+  EXPECT_EQ(s[0].best_region, 5);
+  EXPECT_TRUE(s[0].under_with.empty());
   // Object 3: region 7 has 3 of its 4 pixels and 1 outside: IoU 3/5.
   EXPECT_EQ(s[1].object, 3);
   EXPECT_DOUBLE_EQ(s[1].best_iou, 0.6);
@@ -42,6 +44,21 @@ TEST(Evaluation, UnderSegmentationWhenTheBestRegionSpansTwoObjects) {
   EXPECT_TRUE(s[0].under);
   EXPECT_TRUE(s[1].under);
   EXPECT_DOUBLE_EQ(s[0].best_iou, 0.6);
+  EXPECT_EQ(s[0].best_region, 4);
+  EXPECT_EQ(s[0].under_with, std::vector<std::uint16_t>{3});
+  EXPECT_EQ(s[1].under_with, std::vector<std::uint16_t>{2});
+}
+
+// An object no region overlaps has no best region and cannot be under-segmented.
+TEST(Evaluation, AnUnlabelledObjectHasNoBestRegion) {
+  const LabelImage truth = row_image({20, 20, 30, 30});
+  const LabelImage pred = row_image({0, 0, 4, 4});
+  const auto s = score_osd_objects(truth, pred);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].best_region, 0);
+  EXPECT_DOUBLE_EQ(s[0].best_iou, 0.0);
+  EXPECT_FALSE(s[0].under);
+  EXPECT_EQ(s[1].best_region, 4);
 }
 
 TEST(Evaluation, CategoriesOfTheLearnSet) {
