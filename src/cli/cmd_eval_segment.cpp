@@ -56,6 +56,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"flat_angle_deg", &c.flat_angle_deg},
                                       {"concave_tolerance_deg", &c.concave_tolerance_deg},
                                       {"min_contact", &c.min_contact},
+                                      {"occlusion_contact", &c.occlusion_contact},
+                                      {"convex_clear", &c.convex_clear},
                                       {"planar_rms", &c.planar_rms},
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},

@@ -720,6 +720,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;
+    // Partly discontinuous and not clearly convex: an occlusion boundary, not a fold.
+    if (!tiny && contact < c.occlusion_contact &&
+        !(convexity > c.convex_clear && local > c.convex_clear)) {
+      continue;
+    }
     if (tiny || !is_concave) {
       // Tiny patches (crease bands, noise) attach first, then strong contacts.
       const double strength = (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous);

@@ -51,8 +51,9 @@ struct SegmenterConfig {
   DepthStageConfig depth;
   /// Neighbouring pixels join one surface patch when their depths differ by less than
   /// depth_abs + depth_rel * z^2 metres and their normals by less than smooth_angle_deg.
-  double depth_abs = 0.004;
-  double depth_rel = 0.012;
+  /// (6 mm + 0.4 % z^2: 10 mm at 1 m, 15 mm at 1.5 m; docs/SEGMENTATION.md "Depth continuity".)
+  double depth_abs = 0.006;
+  double depth_rel = 0.004;
   double smooth_angle_deg = 12.0;
   /// ... and when the normals crease_baseline pixels further out on either side differ by less
   /// than crease_angle_deg (a fold seen on a wider baseline).
@@ -74,6 +75,12 @@ struct SegmenterConfig {
   double planar_rms = 0.003;
   /// Minimum share of a patch boundary that must be depth-continuous for a merge.
   double min_contact = 0.5;
+  /// ... and at least occlusion_contact of it unless the boundary is clearly convex (the LCCP
+  /// convexity by the centroids and along the boundary both above convex_clear): a boundary
+  /// that jumps in depth for part of its length, without a convex fold, is where one object is
+  /// seen beside or in front of another (docs/SEGMENTATION.md "Partial contact").
+  double occlusion_contact = 0.95;
+  double convex_clear = 0.2;
   /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent
   /// exceeds plane_extent metres or it holds plane_share of the valid pixels.
   double plane_rms = 0.006;

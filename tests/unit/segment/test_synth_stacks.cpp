@@ -6,6 +6,7 @@
 // IoU 0.19 / 0.12 for the plates, 0.44 / 0.54 for the boxes).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <map>
 
 #include "unstack/segment/segmentation.hpp"
@@ -128,6 +129,47 @@ TEST(SegmenterSynth, BookLeaningOnABoxIsSeparatedByColour) {
   EXPECT_GE(box.iou, 0.8);
   EXPECT_GE(book.iou, 0.45);
   EXPECT_NE(box.region, book.region);
+}
+
+// A box seen beside or partly in front of another (train split: synth:25, objects 10 and 11 at
+// about 1.2 m; synth:90, objects 13 and 14 at 0.73 m; neither rests on the other): their patches
+// touch in depth along part of the boundary only, and the boundary is not a convex fold. The
+// partial-contact rule (SegmenterConfig::occlusion_contact) keeps them apart; with it off each
+// pair is one region (checked below, so the test shows the rule is what separates them).
+TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
+  struct Case {
+    std::uint64_t seed;
+    int a, b;
+  };
+  for (const Case& k : {Case{25, 10, 11}, Case{90, 13, 14}}) {
+    const synth::SynthRecording rec(synth::SynthSpec{k.seed, synth::SceneKind::kMixed, 1});
+    const synth::Scene scene = rec.sequence().at(0);
+    for (const synth::SupportLink& l : scene.active_links()) {
+      ASSERT_FALSE((l.supported == k.a && l.supporter == k.b) ||
+                   (l.supported == k.b && l.supporter == k.a))
+          << "synth:" << k.seed << ": the pair is not expected to rest on each other";
+    }
+    const LabelImage gt = rec.render(0).labels;
+    SegmenterConfig off;
+    off.occlusion_contact = 0.0;
+    const std::array<SegmenterConfig, 2> configs{SegmenterConfig{}, off};
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      const Segmenter seg(rec.info().calibration, configs[c]);
+      const Segmentation s = seg.segment(rec.frame(0));
+      const Best a = best_region(s.labels, gt, static_cast<std::uint16_t>(k.a));
+      const Best b = best_region(s.labels, gt, static_cast<std::uint16_t>(k.b));
+      std::printf("synth:%llu objects %d / %d, rule %s: best IoU %.3f / %.3f, regions %u / %u\n",
+                  static_cast<unsigned long long>(k.seed), k.a, k.b, c == 0 ? "on" : "off", a.iou,
+                  b.iou, a.region, b.region);
+      if (c == 0) {
+        EXPECT_GE(a.iou, 0.8) << "synth:" << k.seed << " object " << k.a;
+        EXPECT_GE(b.iou, 0.8) << "synth:" << k.seed << " object " << k.b;
+        EXPECT_NE(a.region, b.region) << "synth:" << k.seed;
+      } else {
+        EXPECT_EQ(a.region, b.region) << "synth:" << k.seed << ": one region without the rule";
+      }
+    }
+  }
 }
 
 }  // namespace

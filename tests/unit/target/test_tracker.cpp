@@ -166,14 +166,15 @@ TEST(Tracker, FollowsTheRealSegmentationThroughTheCover) {
     const Segmentation seg = segmenter.segment(f);
     st.push_back(tracker.update(f, seg));
     if (st.back().status != TrackStatus::kLost) {
-      // The target's regions cover the book, and not much more: the segmenter merges the book
-      // with a neighbour here (8.7k px for its 5.4k) and splits that region differently from
-      // frame to frame, so up to 1.8x the book's area.
+      // The target's regions cover the book where it has depth (in frame 5 the hand's projector
+      // shadow falls on a quarter of it: no segmenter can label those pixels), and not much
+      // more: the segmenter merges the book with a neighbour here (8.7k px for its 5.4k) and
+      // splits that region differently from frame to frame, so up to 1.8x the book's area.
       std::size_t on = 0, all = 0, book = 0;
       const auto& ids = st.back().regions;
       for (std::size_t k = 0; k < seg.labels.size(); ++k) {
         const std::uint16_t l = seg.labels.data()[k];
-        const bool is_book = f.labels()->data()[k] == kBook;
+        const bool is_book = f.labels()->data()[k] == kBook && seg.depth.data()[k] > 0.0f;
         book += is_book;
         if (std::find(ids.begin(), ids.end(), l) == ids.end()) continue;
         ++all;
