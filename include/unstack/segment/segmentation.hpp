@@ -51,7 +51,8 @@ struct SegmenterConfig {
   DepthStageConfig depth;
   /// Neighbouring pixels join one surface patch when their depths differ by less than
   /// depth_abs + depth_rel * z^2 metres and their normals by less than smooth_angle_deg.
-  /// (6 mm + 0.4 % z^2: 10 mm at 1 m, 15 mm at 1.5 m; docs/SEGMENTATION.md "Depth continuity".)
+  /// (6 mm + 0.4 % z^2: 10 mm at 1 m, 15 mm at 1.5 m; docs/SEGMENTATION.md "Depth continuity and
+  /// partial contact".)
   double depth_abs = 0.006;
   double depth_rel = 0.004;
   double smooth_angle_deg = 12.0;
@@ -78,7 +79,7 @@ struct SegmenterConfig {
   /// ... and at least occlusion_contact of it unless the boundary is clearly convex (the LCCP
   /// convexity by the centroids and along the boundary both above convex_clear): a boundary
   /// that jumps in depth for part of its length, without a convex fold, is where one object is
-  /// seen beside or in front of another (docs/SEGMENTATION.md "Partial contact").
+  /// seen beside or in front of another (docs/SEGMENTATION.md, same section).
   double occlusion_contact = 0.95;
   double convex_clear = 0.2;
   /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent

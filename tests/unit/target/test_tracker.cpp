@@ -168,10 +168,12 @@ TEST(Tracker, FollowsTheRealSegmentationThroughTheCover) {
     if (st.back().status != TrackStatus::kLost) {
       // The target's regions cover the book where it has depth (in frame 5 the hand's projector
       // shadow falls on a quarter of it: no segmenter can label those pixels), and not much
-      // more: the segmenter merges the book with a neighbour here (8.7k px for its 5.4k) and
-      // splits that region differently from frame to frame, so up to 1.8x the book's area.
+      // more: up to 1.8x the book's area (its region is 5.5k px for its 5.4k in frame 0; the
+      // segmenter before session 9 merged it with a neighbour, 8.7k px, and split that region
+      // differently from frame to frame).
       std::size_t on = 0, all = 0, book = 0;
       const auto& ids = st.back().regions;
+      ASSERT_EQ(seg.depth.size(), seg.labels.size());
       for (std::size_t k = 0; k < seg.labels.size(); ++k) {
         const std::uint16_t l = seg.labels.data()[k];
         const bool is_book = f.labels()->data()[k] == kBook && seg.depth.data()[k] > 0.0f;
