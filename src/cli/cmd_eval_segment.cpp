@@ -13,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "cli/command.hpp"
 #include "cli/common.hpp"
@@ -226,20 +227,20 @@ int run_eval(const EvalOptions& o) {
       // Categories: OSD by scene number; synthetic per object (kind, stacked).
       std::string cat = synth_rec ? "synth" : osd_learn_category(scene);
       std::map<std::uint16_t, std::vector<std::string>> object_categories;
-      const LabelImage truth =
-          synth_rec ? synth_truth(*f->labels(), synth_rec->sequence().at(static_cast<int>(idx)),
-                                  object_categories)
-                    : *f->labels();
+      std::optional<synth::Scene> synth_scene;  // the frame's scene, built once
+      if (synth_rec) synth_scene = synth_rec->sequence().at(static_cast<int>(idx));
+      const LabelImage truth = synth_scene
+                                   ? synth_truth(*f->labels(), *synth_scene, object_categories)
+                                   : *f->labels();
       const RgbImage rgb = f->rgb() ? *f->rgb() : RgbImage{};
       nlohmann::json jf;
       if (recs.size() > 1) jf["source"] = rec.info().location;
       jf["scene"] = scene;
       jf["category"] = cat;
-      if (synth_rec) {
+      if (synth_scene) {
         // The support links of the scored objects, in the scorer's object numbers (id + 1).
         nlohmann::json links = nlohmann::json::array();
-        for (const synth::SupportLink& l :
-             synth_rec->sequence().at(static_cast<int>(idx)).active_links()) {
+        for (const synth::SupportLink& l : synth_scene->active_links()) {
           links.push_back({{"supported", l.supported + 1},
                            {"supporter", l.supporter + 1},
                            {"type", std::string(synth::to_string(l.type))}});

@@ -10,6 +10,7 @@
 #include <map>
 
 #include "unstack/segment/segmentation.hpp"
+#include "unstack/synth/ground_truth.hpp"
 #include "unstack/synth/recording.hpp"
 
 namespace unstack {
@@ -143,12 +144,9 @@ TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
   };
   for (const Case& k : {Case{25, 10, 11}, Case{90, 13, 14}}) {
     const synth::SynthRecording rec(synth::SynthSpec{k.seed, synth::SceneKind::kMixed, 1});
-    const synth::Scene scene = rec.sequence().at(0);
-    for (const synth::SupportLink& l : scene.active_links()) {
-      ASSERT_FALSE((l.supported == k.a && l.supporter == k.b) ||
-                   (l.supported == k.b && l.supporter == k.a))
-          << "synth:" << k.seed << ": the pair is not expected to rest on each other";
-    }
+    const auto links = rec.sequence().at(0).active_links();
+    ASSERT_EQ(synth::support_class(links, k.a, k.b), synth::SupportType::kNone) << "synth:" << k.seed;
+    ASSERT_EQ(synth::support_class(links, k.b, k.a), synth::SupportType::kNone) << "synth:" << k.seed;
     const LabelImage gt = rec.render(0).labels;
     SegmenterConfig off;
     off.occlusion_contact = 0.0;
