@@ -67,6 +67,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"interior_concavity", &c.interior_concavity},
                                       {"interior_margin", &c.interior_margin},
                                       {"interior_inside", &c.interior_inside},
+                                      {"occluded_max_gap", &c.occluded_max_gap},
+                                      {"occluded_angle_deg", &c.occluded_angle_deg},
                                       {"sigma_colour", &c.depth.sigma_colour},
                                       {"dt_sigma_space", &c.depth.dt_sigma_space},
                                       {"dt_sigma_colour", &c.depth.dt_sigma_colour},
@@ -77,6 +79,10 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     *it->second = v;
   } else if (k == "crease_baseline") {
     c.crease_baseline = static_cast<int>(v);
+  } else if (k == "occluded_max_pixels") {
+    c.occluded_max_pixels = static_cast<int>(v);
+  } else if (k == "occluded_min_lines") {
+    c.occluded_min_lines = static_cast<int>(v);
   } else if (k == "radius") {
     c.depth.radius = static_cast<int>(v);
   } else if (k == "dt_iterations") {

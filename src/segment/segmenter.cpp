@@ -195,6 +195,170 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
 }
 
 namespace {
+/// Step 8 of segment_core (docs/SEGMENTATION.md, step 9): one object seen on both sides of an
+/// occluder. Along every row and column, an object region B whose run starts right after a gap
+/// of pixels in front of B's surface (at least 3 of them an object region's: the occluder; the
+/// rest unlabelled, or without depth like its shadow), preceded by another object region A, is a
+/// gap crossing between A and B, consistent when A's end point lies on B's surface continued
+/// across the gap and B's start on A's. Pairs with at least occluded_min_lines consistent
+/// crossings, at least half of their crossings, and fewer than 5 adjacent pixel pairs of their
+/// own are one object (the larger one's label).
+void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>& labels,
+                           const std::vector<std::uint8_t>& is_object, const Point3f* P,
+                           const Point3f* N, int w, int h) {
+  if (c.occluded_max_gap <= 0 || N == nullptr) return;
+  const std::size_t L = is_object.size();
+  if (L < 3) return;
+  struct Run {
+    std::uint16_t label;
+    int begin, end;  // positions along the line, end inclusive
+  };
+  struct Bridge {
+    std::uint32_t lines = 0, consistent = 0;
+  };
+  std::unordered_map<std::uint32_t, Bridge> bridges;
+  std::unordered_map<std::uint32_t, std::uint32_t> touching;
+  auto key = [](std::uint16_t a, std::uint16_t b) {
+    return a < b ? (std::uint32_t{a} << 16) | b : (std::uint32_t{b} << 16) | a;
+  };
+  const double cos_max = std::cos(c.occluded_angle_deg * kPi / 180.0);
+  // The point and mean normal of a run's end (first = its start) a few pixels inward.
+  auto end_of = [&](const Run& r, bool first, std::size_t origin, std::size_t stride,
+                    Eigen::Vector3d& p, Eigen::Vector3d& nrm) {
+    const int len = r.end - r.begin + 1;
+    if (len < 4) return false;
+    const int dir = first ? 1 : -1;
+    const int at0 = first ? r.begin : r.end;
+    const std::size_t i0 = origin + stride * static_cast<std::size_t>(at0 + 2 * dir);
+    if (!P[i0].valid()) return false;
+    p = Eigen::Vector3d(P[i0].x, P[i0].y, P[i0].z);
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int k = 2; k < std::min(len, 10); ++k) {
+      const std::size_t i = origin + stride * static_cast<std::size_t>(at0 + k * dir);
+      if (N[i].valid()) s += Eigen::Vector3d(N[i].x, N[i].y, N[i].z);
+    }
+    if (s.norm() < 1e-6) return false;
+    nrm = s.normalized();
+    return true;
+  };
+  // The runs of one line (a row or a column) in order; adjacent runs of two object regions count
+  // as a shared boundary.
+  auto add_run = [&](std::vector<Run>& line, std::uint16_t l, int begin, int end) {
+    if (!line.empty() && l && line.back().label && is_object[l] && is_object[line.back().label]) {
+      ++touching[key(l, line.back().label)];
+    }
+    line.push_back({l, begin, end});
+  };
+  auto bridge_line = [&](const std::vector<Run>& runs, std::size_t origin, std::size_t stride) {
+    for (std::size_t j = 1; j < runs.size(); ++j) {
+      const Run& rb = runs[j];
+      if (!is_object[rb.label]) continue;
+      Eigen::Vector3d pb, nb;
+      if (!end_of(rb, true, origin, stride, pb, nb)) continue;
+      const double margin = 0.01 + 3.0 * kinect_sigma_z(pb.z());
+      // Depth of B's surface (the plane through pb with normal nb) on pixel i's ray.
+      auto surface_z = [&](std::size_t i) {
+        const Eigen::Vector3d ray(P[i].x / P[i].z, P[i].y / P[i].z, 1.0);
+        const double den = nb.dot(ray);
+        return std::abs(den) < 1e-3 ? -1.0 : nb.dot(pb) / den;
+      };
+      std::size_t front = 0, front_object = 0, invalid = 0;
+      for (std::size_t k = j; k-- > 0;) {
+        const Run& r = runs[k];
+        if (rb.begin - r.end - 1 > c.occluded_max_pixels) break;
+        if (r.label == rb.label) break;
+        // A plane (the table, a wall) is not an occluder, and A is an object region: the search
+        // ends at the first plane.
+        if (r.label && !is_object[r.label]) break;
+        const int rlen = r.end - r.begin + 1;
+        const bool neutral = r.label == 0 && rlen <= 3;
+        std::size_t valid = 0, ahead = 0;
+        for (int t = r.begin; t <= r.end; ++t) {
+          const std::size_t i = origin + stride * static_cast<std::size_t>(t);
+          if (!P[i].valid()) continue;
+          ++valid;
+          const double z = surface_z(i);
+          if (z > 0 && P[i].z < z - margin) ++ahead;
+          // More than a tenth of the run is not in front: it cannot be an occluder any more.
+          if (!neutral && 10 * (valid - ahead) > static_cast<std::size_t>(rlen)) break;
+        }
+        const bool in_front = valid > 0 && 10 * ahead >= 9 * valid;
+        if (in_front || valid == 0 || neutral) {
+          front += ahead;
+          if (r.label && is_object[r.label]) front_object += ahead;
+          invalid += static_cast<std::size_t>(rlen) - valid;
+          continue;
+        }
+        // The first run not in front: A, if an object region other than B behind a real gap.
+        if (!is_object[r.label] || front_object < 3 || invalid > 2 * front) break;
+        Eigen::Vector3d pa, na;
+        if (!end_of(r, false, origin, stride, pa, na)) break;
+        if ((pa - pb).norm() > c.occluded_max_gap) break;
+        Bridge& br = bridges[key(r.label, rb.label)];
+        ++br.lines;
+        const double gap = (pa - pb).norm();
+        const double tol = 0.008 + 2.0 * kinect_sigma_z(std::max(pa.z(), pb.z())) + 0.1 * gap;
+        if (na.dot(nb) > cos_max && std::abs(na.dot(pb - pa)) < tol &&
+            std::abs(nb.dot(pa - pb)) < tol) {
+          ++br.consistent;
+        }
+        break;
+      }
+    }
+  };
+  // Rows as they are read; columns gathered in the same row-major pass (reading the labels down
+  // each column separately costs a cache line per pixel).
+  std::vector<std::vector<Run>> columns(static_cast<std::size_t>(w));
+  // The run open in each column: its label and first row (label 0 from row 0 to begin with).
+  std::vector<std::uint16_t> open_label(static_cast<std::size_t>(w), 0);
+  std::vector<int> open_begin(static_cast<std::size_t>(w), 0);
+  std::vector<Run> row;
+  for (int y = 0; y < h; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    row.clear();
+    for (int x = 0; x < w;) {
+      const std::uint16_t l = labels[o + static_cast<std::size_t>(x)];
+      int e = x;
+      while (e + 1 < w && labels[o + static_cast<std::size_t>(e + 1)] == l) ++e;
+      add_run(row, l, x, e);
+      x = e + 1;
+    }
+    bridge_line(row, o, 1);
+    const std::uint16_t* lrow = labels.data() + o;
+    for (int x = 0; x < w; ++x) {
+      const std::uint16_t l = lrow[x];
+      if (l == open_label[static_cast<std::size_t>(x)]) continue;
+      if (y > 0) {
+        add_run(columns[static_cast<std::size_t>(x)], open_label[static_cast<std::size_t>(x)],
+                open_begin[static_cast<std::size_t>(x)], y - 1);
+      }
+      open_label[static_cast<std::size_t>(x)] = l;
+      open_begin[static_cast<std::size_t>(x)] = y;
+    }
+  }
+  for (int x = 0; x < w; ++x) {
+    auto& col = columns[static_cast<std::size_t>(x)];
+    add_run(col, open_label[static_cast<std::size_t>(x)], open_begin[static_cast<std::size_t>(x)],
+            h - 1);
+    bridge_line(col, static_cast<std::size_t>(x), static_cast<std::size_t>(w));
+  }
+  UnionFind join(L);
+  bool any = false;
+  for (const auto& [k, br] : bridges) {
+    if (br.consistent < static_cast<std::uint32_t>(c.occluded_min_lines) ||
+        2 * br.consistent < br.lines) {
+      continue;
+    }
+    if (const auto it = touching.find(k); it != touching.end() && it->second >= 5) continue;
+    join.unite(k >> 16, k & 0xffffu);
+    any = true;
+  }
+  if (!any) return;
+  for (auto& l : labels) l = static_cast<std::uint16_t>(join.find(l));
+}
+}  // namespace
+
+namespace {
 Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
                           std::size_t frame_valid_pixels);
 }  // namespace
@@ -1113,6 +1277,13 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       while (label_map[l] != l) l = label_map[l];
     }
     for (auto& l : labels) l = label_map[l];
+  }
+
+  // 8. One object seen on both sides of an occluder: its parts are joined.
+  {
+    std::vector<std::uint8_t> is_object(outs.size() + 1, 0);
+    for (std::size_t k = 0; k < outs.size(); ++k) is_object[k + 1] = outs[k].plane ? 0 : 1;
+    join_across_occluders(c, labels, is_object, P, N, w, h);
   }
 
   Segmentation seg;

@@ -72,14 +72,18 @@ void BM_Normals(benchmark::State& state) {
 }
 BENCHMARK(BM_Normals)->Unit(benchmark::kMillisecond);
 
-/// Segmentation after the depth stage (the depth stage is not timed here).
-void BM_SegmentAfterDepth(benchmark::State& state) {
+/// Segmentation after the depth stage (the depth stage is not timed here); the second variant
+/// without the join across occluders (step 8), for that step's cost in the same run.
+void BM_SegmentAfterDepth(benchmark::State& state, bool occluded_join) {
   if (!have(state)) return;
-  const Segmenter seg(data().calib);
+  SegmenterConfig config;
+  if (!occluded_join) config.occluded_max_gap = 0.0;
+  const Segmenter seg(data().calib, config);
   const DepthStageResult d = seg.depth_stage().process(*data().frame);
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(d, *data().frame->rgb()));
 }
-BENCHMARK(BM_SegmentAfterDepth)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, default, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_occluded_join, false)->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.
 void BM_SegmentFull(benchmark::State& state) {

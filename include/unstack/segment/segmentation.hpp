@@ -117,6 +117,16 @@ struct SegmenterConfig {
   /// level is at least growth_chroma_min_level (darker ones have no stable colour). 0 disables.
   double growth_chroma = 0.3;
   int growth_chroma_min_level = 40;
+  /// One object seen on both sides of an occluder (an object standing in front of it): two
+  /// object regions joined by at least occluded_min_lines rows or columns on which a gap of
+  /// pixels in front of both (the occluder, its shadow) separates them, the surface of each
+  /// (its plane at the gap, normals within occluded_angle_deg) continued across the gap meets
+  /// the other, the gap is at most occluded_max_gap metres and occluded_max_pixels pixels wide,
+  /// and they share no boundary of their own. occluded_max_gap 0 disables.
+  double occluded_max_gap = 0.25;
+  int occluded_max_pixels = 200;
+  int occluded_min_lines = 10;
+  double occluded_angle_deg = 20.0;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
   /// Incremental segmentation: the re-segmented window is the change's bounding box grown by

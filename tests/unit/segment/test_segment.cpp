@@ -129,6 +129,50 @@ TEST(Segmenter, SplitsABoxStandingOnABox) {
   EXPECT_GT(out.gravity->dot(-s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
 }
 
+// A wide box seen on both sides of a taller, narrower box standing in front of it is one region
+// (its two visible parts are joined across the occluder); with the join off it is two.
+TEST(Segmenter, JoinsTheTwoVisiblePartsOfAnOccludedBox) {
+  const std::vector<Box> boxes = {{{-0.20, 1.20, 0.0}, {0.20, 1.30, 0.20}, 20, {200, 200, 60}},
+                                  {{-0.05, 0.90, 0.0}, {0.05, 1.00, 0.50}, 30, {200, 60, 40}}};
+  const Rendered s = render(boxes, vga());
+  auto score = [&](const SegmenterConfig& config) {
+    const Segmenter seg(Calibration::registered(vga(), "test"), config);
+    const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
+    return score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
+  };
+  const auto on = score({});
+  ASSERT_EQ(on.size(), 2u);
+  for (const ObjectScore& o : on) {
+    EXPECT_GT(o.best_iou, 0.85) << "object " << o.object;
+    EXPECT_FALSE(o.over) << "object " << o.object;
+    EXPECT_FALSE(o.under) << "object " << o.object;
+  }
+  SegmenterConfig off;
+  off.occluded_max_gap = 0.0;
+  const auto split = score(off);
+  ASSERT_EQ(split.size(), 2u);
+  EXPECT_EQ(split[0].object, 2);
+  EXPECT_TRUE(split[0].over);
+  EXPECT_LT(split[0].best_iou, 0.7);
+}
+
+// Two boxes side by side behind an occluder, their faces 10 cm apart along the view, are two
+// objects: the face of one continued across the occluder does not meet the other.
+TEST(Segmenter, KeepsTwoBoxesBehindAnOccluderApartWhenTheirFacesDoNotMeet) {
+  const std::vector<Box> boxes = {{{-0.22, 1.30, 0.0}, {-0.01, 1.40, 0.20}, 20, {200, 200, 60}},
+                                  {{0.01, 1.20, 0.0}, {0.22, 1.30, 0.20}, 30, {200, 200, 60}},
+                                  {{-0.05, 0.90, 0.0}, {0.05, 1.00, 0.50}, 40, {200, 60, 40}}};
+  const Rendered s = render(boxes, vga());
+  const Segmenter seg(Calibration::registered(vga(), "test"));
+  const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
+  const auto scores = score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
+  ASSERT_EQ(scores.size(), 3u);
+  for (const ObjectScore& o : scores) {
+    EXPECT_GT(o.best_iou, 0.85) << "object " << o.object;
+    EXPECT_FALSE(o.under) << "object " << o.object;
+  }
+}
+
 // Region statistics: pixel counts add up and 3D boxes contain the centroids.
 TEST(Segmenter, RegionStatisticsAreConsistent) {
   const Rendered s = render(stacked_scene(), vga());
@@ -205,6 +249,34 @@ TEST(Segmenter, BeatsPclOrganisedPipelineOnOsdScenes) {
   EXPECT_GT(a.mean_iou, b.mean_iou);
   EXPECT_GE(a.iou50, b.iou50);
   EXPECT_LE(a.under, b.under);
+}
+
+// learn28 and learn31 (a box behind a standing box that hides its middle): the OSD labels give
+// both visible parts the same object; the segmenter joins them (IoU >= 0.8, not over-segmented)
+// and, with the join off, splits them.
+TEST(Segmenter, JoinsOccludedObjectPartsInOsdLearn28And31) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn28.pcd");
+  for (const char* name : {"learn28.pcd", "learn31.pcd"}) {
+    auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + name));
+    const Frame f = *rec->next();
+    auto object3 = [&](const SegmenterConfig& config) {
+      const Segmenter seg(rec->info().calibration, config);
+      for (const ObjectScore& o : score_osd_objects(*f.labels(), seg.segment(f).labels)) {
+        if (o.object == 3) return o;
+      }
+      ADD_FAILURE() << name << ": no object 3";
+      return ObjectScore{};
+    };
+    const ObjectScore on = object3({});
+    EXPECT_GE(on.best_iou, 0.8) << name;
+    EXPECT_FALSE(on.over) << name;
+    EXPECT_FALSE(on.under) << name;
+    SegmenterConfig off;
+    off.occluded_max_gap = 0.0;
+    const ObjectScore split = object3(off);
+    EXPECT_TRUE(split.over) << name;
+    EXPECT_LT(split.best_iou, 0.6) << name;
+  }
 }
 
 // learn20 (a box standing on a flat box): both boxes are found, each with IoU >= 0.5.
