@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <unordered_map>
@@ -217,7 +218,9 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     std::uint32_t lines = 0, consistent = 0;
   };
   std::unordered_map<std::uint32_t, Bridge> bridges;
-  std::unordered_map<std::uint32_t, std::uint32_t> touching;
+  // Keys of pairs of object regions adjacent along a line, one per adjacency (counted only for
+  // the few pairs that pass the bridge test).
+  std::vector<std::uint32_t> touching;
   auto key = [](std::uint16_t a, std::uint16_t b) {
     return a < b ? (std::uint32_t{a} << 16) | b : (std::uint32_t{b} << 16) | a;
   };
@@ -245,7 +248,7 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
   // as a shared boundary.
   auto add_run = [&](std::vector<Run>& line, std::uint16_t l, int begin, int end) {
     if (!line.empty() && l && line.back().label && is_object[l] && is_object[line.back().label]) {
-      ++touching[key(l, line.back().label)];
+      touching.push_back(key(l, line.back().label));
     }
     line.push_back({l, begin, end});
   };
@@ -253,6 +256,22 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     for (std::size_t j = 1; j < runs.size(); ++j) {
       const Run& rb = runs[j];
       if (!is_object[rb.label]) continue;
+      // A cheap look back first: some other object region within reach, two or more runs back,
+      // with no plane and no run of B in between (the table before B is the common case).
+      bool candidate = false;
+      for (std::size_t k = j - 1; k-- > 0;) {
+        const Run& r = runs[k + 1];
+        if (rb.begin - r.end - 1 > c.occluded_max_pixels || r.label == rb.label ||
+            (r.label && !is_object[r.label])) {
+          break;
+        }
+        const std::uint16_t la = runs[k].label;
+        if (la && is_object[la] && la != rb.label) {
+          candidate = true;
+          break;
+        }
+      }
+      if (!candidate) continue;
       Eigen::Vector3d pb, nb;
       if (!end_of(rb, true, origin, stride, pb, nb)) continue;
       const double margin = 0.01 + 3.0 * kinect_sigma_z(pb.z());
@@ -308,7 +327,10 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
   };
   // Rows as they are read; columns gathered in the same row-major pass (reading the labels down
   // each column separately costs a cache line per pixel).
-  std::vector<std::vector<Run>> columns(static_cast<std::size_t>(w));
+  // Reused across calls on one thread (no allocation per frame after the first).
+  thread_local std::vector<std::vector<Run>> columns;
+  columns.resize(static_cast<std::size_t>(w));
+  for (auto& col : columns) col.clear();
   // The run open in each column: its label and first row (label 0 from row 0 to begin with).
   std::vector<std::uint16_t> open_label(static_cast<std::size_t>(w), 0);
   std::vector<int> open_begin(static_cast<std::size_t>(w), 0);
@@ -316,25 +338,32 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
     row.clear();
-    for (int x = 0; x < w;) {
-      const std::uint16_t l = labels[o + static_cast<std::size_t>(x)];
-      int e = x;
-      while (e + 1 < w && labels[o + static_cast<std::size_t>(e + 1)] == l) ++e;
-      add_run(row, l, x, e);
-      x = e + 1;
-    }
-    bridge_line(row, o, 1);
     const std::uint16_t* lrow = labels.data() + o;
+    std::uint16_t* open_l = open_label.data();
+    int row_begin = 0;
     for (int x = 0; x < w; ++x) {
+      // 16 pixels that continue both their row's run and their columns' runs: nothing to do
+      // (the common case inside regions; fixed-size memcmp compiles to vector compares).
+      while (x > 0 && x + 16 <= w && std::memcmp(lrow + x, open_l + x, 32) == 0 &&
+             std::memcmp(lrow + x - 1, lrow + x, 32) == 0) {
+        x += 16;
+      }
+      if (x >= w) break;
       const std::uint16_t l = lrow[x];
-      if (l == open_label[static_cast<std::size_t>(x)]) continue;
+      if (x > 0 && l != lrow[x - 1]) {
+        add_run(row, lrow[x - 1], row_begin, x - 1);
+        row_begin = x;
+      }
+      if (l == open_l[x]) continue;
       if (y > 0) {
-        add_run(columns[static_cast<std::size_t>(x)], open_label[static_cast<std::size_t>(x)],
+        add_run(columns[static_cast<std::size_t>(x)], open_l[x],
                 open_begin[static_cast<std::size_t>(x)], y - 1);
       }
-      open_label[static_cast<std::size_t>(x)] = l;
+      open_l[x] = l;
       open_begin[static_cast<std::size_t>(x)] = y;
     }
+    add_run(row, lrow[w - 1], row_begin, w - 1);
+    bridge_line(row, o, 1);
   }
   for (int x = 0; x < w; ++x) {
     auto& col = columns[static_cast<std::size_t>(x)];
@@ -349,7 +378,7 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
         2 * br.consistent < br.lines) {
       continue;
     }
-    if (const auto it = touching.find(k); it != touching.end() && it->second >= 5) continue;
+    if (std::count(touching.begin(), touching.end(), k) >= 5) continue;
     join.unite(k >> 16, k & 0xffffu);
     any = true;
   }
