@@ -8,6 +8,9 @@
 #include <limits>
 #include <numeric>
 #include <unordered_map>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "unstack/core/error.hpp"
 #include "unstack/segment/segmentation.hpp"
@@ -194,6 +197,103 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
   std::sort(out.begin(), out.end(), [](const Region& a, const Region& b) { return a.id < b.id; });
   return out;
 }
+
+namespace {
+/// Sums over a patch's pixels (step 2 of segment_core): points, normals, the upper triangle of
+/// p p^T (xx, xy, xz, yy, yz, zz), and the bounding box.
+struct PatchAcc {
+  std::size_t pixels = 0;
+  double sp[3] = {0, 0, 0}, sn[3] = {0, 0, 0}, spp[6] = {0, 0, 0, 0, 0, 0};
+  float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
+};
+
+/// The sums of the current run of one patch's pixels, in registers. Each sum takes the same
+/// additions in the same order (in double precision) as adding to PatchAcc directly; the SSE2
+/// form does two of them per instruction, with identical results.
+struct RunSums {
+  std::size_t pixels = 0;
+#if defined(__SSE2__)
+  __m128d sp01{}, sp2n0{}, sn12{}, q01{}, q23{}, q45{};
+  __m128 lo{}, hi{};
+  void load(const PatchAcc& a) {
+    pixels = a.pixels;
+    sp01 = _mm_set_pd(a.sp[1], a.sp[0]);
+    sp2n0 = _mm_set_pd(a.sn[0], a.sp[2]);
+    sn12 = _mm_set_pd(a.sn[2], a.sn[1]);
+    q01 = _mm_set_pd(a.spp[1], a.spp[0]);
+    q23 = _mm_set_pd(a.spp[3], a.spp[2]);
+    q45 = _mm_set_pd(a.spp[5], a.spp[4]);
+    lo = _mm_set_ps(0.0f, a.lo[2], a.lo[1], a.lo[0]);
+    hi = _mm_set_ps(0.0f, a.hi[2], a.hi[1], a.hi[0]);
+  }
+  void store(PatchAcc& a) const {
+    a.pixels = pixels;
+    _mm_storel_pd(&a.sp[0], sp01);
+    _mm_storeh_pd(&a.sp[1], sp01);
+    _mm_storel_pd(&a.sp[2], sp2n0);
+    _mm_storeh_pd(&a.sn[0], sp2n0);
+    _mm_storel_pd(&a.sn[1], sn12);
+    _mm_storeh_pd(&a.sn[2], sn12);
+    _mm_storeu_pd(&a.spp[0], q01);
+    _mm_storeu_pd(&a.spp[2], q23);
+    _mm_storeu_pd(&a.spp[4], q45);
+    alignas(16) float l[4], h[4];
+    _mm_store_ps(l, lo);
+    _mm_store_ps(h, hi);
+    for (int k = 0; k < 3; ++k) {
+      a.lo[k] = l[k];
+      a.hi[k] = h[k];
+    }
+  }
+  void add(const Point3f& p, const Point3f& n) {
+    ++pixels;
+    const double px = p.x, py = p.y, pz = p.z;
+    const __m128d xy = _mm_set_pd(py, px);
+    sp01 = _mm_add_pd(sp01, xy);
+    sp2n0 = _mm_add_pd(sp2n0, _mm_set_pd(static_cast<double>(n.x), pz));
+    sn12 = _mm_add_pd(sn12, _mm_set_pd(static_cast<double>(n.z), static_cast<double>(n.y)));
+    q01 = _mm_add_pd(q01, _mm_mul_pd(_mm_set1_pd(px), xy));          // xx, xy
+    q23 = _mm_add_pd(q23, _mm_mul_pd(xy, _mm_set_pd(py, pz)));       // xz, yy
+    q45 = _mm_add_pd(q45, _mm_mul_pd(_mm_set_pd(pz, py), _mm_set1_pd(pz)));  // yz, zz
+    // min_ps(v, lo) is (v < lo ? v : lo), as std::min(lo, v); max likewise.
+    const __m128 v = _mm_set_ps(0.0f, p.z, p.y, p.x);
+    lo = _mm_min_ps(v, lo);
+    hi = _mm_max_ps(v, hi);
+  }
+#else
+  PatchAcc s;
+  void load(const PatchAcc& a) {
+    s = a;
+    pixels = a.pixels;
+  }
+  void store(PatchAcc& a) const {
+    a = s;
+    a.pixels = pixels;
+  }
+  void add(const Point3f& p, const Point3f& n) {
+    ++pixels;
+    const double px = p.x, py = p.y, pz = p.z;
+    s.sp[0] += px;
+    s.sp[1] += py;
+    s.sp[2] += pz;
+    s.sn[0] += n.x;
+    s.sn[1] += n.y;
+    s.sn[2] += n.z;
+    s.spp[0] += px * px;
+    s.spp[1] += px * py;
+    s.spp[2] += px * pz;
+    s.spp[3] += py * py;
+    s.spp[4] += py * pz;
+    s.spp[5] += pz * pz;
+    for (int k = 0; k < 3; ++k) {
+      const float v = k == 0 ? p.x : k == 1 ? p.y : p.z;
+      s.lo[k] = std::min(s.lo[k], v);
+      s.hi[k] = std::max(s.hi[k], v);
+    }
+  }
+#endif
+};
+}  // namespace
 
 namespace {
 /// Step 8 of segment_core (docs/SEGMENTATION.md, step 9): one object seen on both sides of an
@@ -598,44 +698,13 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   for (std::size_t i = 0; i < n; ++i) parent[i] = parent[parent[i]];
   // Compact patch ids (in raster order of first pixel) and statistics.
   std::vector<std::uint32_t> patch(n, kNone);
-  struct Acc {
-    std::size_t pixels = 0;
-    double sp[3] = {0, 0, 0}, sn[3] = {0, 0, 0}, spp[6] = {0, 0, 0, 0, 0, 0};
-    float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
-  };
-  std::vector<Acc> acc;
+  std::vector<PatchAcc> acc;
   std::vector<std::uint8_t> patch_plane;
-  // The sums of the current run of pixels of one patch are kept in locals (loaded from and
+  // The sums of the current run of pixels of one patch are kept in registers (loaded from and
   // stored back to acc when the patch changes): the same additions in the same order as
   // accumulating in acc directly, without a load and store per sum and pixel.
   std::uint32_t cur = kNone;
-  std::size_t c_pixels = 0;
-  double c_sp0 = 0, c_sp1 = 0, c_sp2 = 0, c_sn0 = 0, c_sn1 = 0, c_sn2 = 0;
-  double c_spp0 = 0, c_spp1 = 0, c_spp2 = 0, c_spp3 = 0, c_spp4 = 0, c_spp5 = 0;
-  float c_lo0 = 0, c_lo1 = 0, c_lo2 = 0, c_hi0 = 0, c_hi1 = 0, c_hi2 = 0;
-  auto store_run = [&] {
-    if (cur == kNone) return;
-    Acc& s = acc[cur];
-    s.pixels = c_pixels;
-    s.sp[0] = c_sp0;
-    s.sp[1] = c_sp1;
-    s.sp[2] = c_sp2;
-    s.sn[0] = c_sn0;
-    s.sn[1] = c_sn1;
-    s.sn[2] = c_sn2;
-    s.spp[0] = c_spp0;
-    s.spp[1] = c_spp1;
-    s.spp[2] = c_spp2;
-    s.spp[3] = c_spp3;
-    s.spp[4] = c_spp4;
-    s.spp[5] = c_spp5;
-    s.lo[0] = c_lo0;
-    s.lo[1] = c_lo1;
-    s.lo[2] = c_lo2;
-    s.hi[0] = c_hi0;
-    s.hi[1] = c_hi1;
-    s.hi[2] = c_hi2;
-  };
+  RunSums run;
   for (std::size_t i = 0; i < n; ++i) {
     if (!usable[i]) continue;
     const std::uint32_t r = parent[i];
@@ -649,55 +718,17 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     patch[i] = p;
     if (p != cur) {
-      store_run();
+      if (cur != kNone) run.store(acc[cur]);
       cur = p;
-      const Acc& s = acc[p];
-      c_pixels = s.pixels;
-      c_sp0 = s.sp[0];
-      c_sp1 = s.sp[1];
-      c_sp2 = s.sp[2];
-      c_sn0 = s.sn[0];
-      c_sn1 = s.sn[1];
-      c_sn2 = s.sn[2];
-      c_spp0 = s.spp[0];
-      c_spp1 = s.spp[1];
-      c_spp2 = s.spp[2];
-      c_spp3 = s.spp[3];
-      c_spp4 = s.spp[4];
-      c_spp5 = s.spp[5];
-      c_lo0 = s.lo[0];
-      c_lo1 = s.lo[1];
-      c_lo2 = s.lo[2];
-      c_hi0 = s.hi[0];
-      c_hi1 = s.hi[1];
-      c_hi2 = s.hi[2];
+      run.load(acc[p]);
     }
-    const double px = P[i].x, py = P[i].y, pz = P[i].z;
-    ++c_pixels;
-    c_sp0 += px;
-    c_sp1 += py;
-    c_sp2 += pz;
-    c_sn0 += N[i].x;
-    c_sn1 += N[i].y;
-    c_sn2 += N[i].z;
-    c_spp0 += px * px;
-    c_spp1 += px * py;
-    c_spp2 += px * pz;
-    c_spp3 += py * py;
-    c_spp4 += py * pz;
-    c_spp5 += pz * pz;
-    c_lo0 = std::min(c_lo0, P[i].x);
-    c_lo1 = std::min(c_lo1, P[i].y);
-    c_lo2 = std::min(c_lo2, P[i].z);
-    c_hi0 = std::max(c_hi0, P[i].x);
-    c_hi1 = std::max(c_hi1, P[i].y);
-    c_hi2 = std::max(c_hi2, P[i].z);
+    run.add(P[i], N[i]);
   }
-  store_run();
+  if (cur != kNone) run.store(acc[cur]);
   const std::size_t np = acc.size();
   std::vector<PatchStats> stats(np);
   for (std::size_t p = 0; p < np; ++p) {
-    const Acc& a = acc[p];
+    const PatchAcc& a = acc[p];
     PatchStats& s = stats[p];
     s.pixels = a.pixels;
     s.sum_p = Eigen::Vector3d(a.sp[0], a.sp[1], a.sp[2]);
