@@ -161,6 +161,33 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
       }
       const int x_begin = x;
       Sum s = sums[k];
+#if defined(__SSE2__)
+      // x and y summed two at a time, the box four at a time: the same operations in the same
+      // order as the scalar form below (min_ps(v, lo) is std::min(lo, v) for valid points).
+      __m128d sxy = _mm_set_pd(s.y, s.x);
+      __m128 lo = _mm_set_ps(0.0f, s.lo[2], s.lo[1], s.lo[0]);
+      __m128 hi = _mm_set_ps(0.0f, s.hi[2], s.hi[1], s.hi[0]);
+      for (; x < w && row[x] == l; ++x) {
+        const Point3f& p = prow[x];
+        if (p.valid()) {
+          sxy = _mm_add_pd(sxy, _mm_set_pd(static_cast<double>(p.y), static_cast<double>(p.x)));
+          s.z += p.z;
+          ++s.n;
+          const __m128 v = _mm_set_ps(0.0f, p.z, p.y, p.x);
+          lo = _mm_min_ps(v, lo);
+          hi = _mm_max_ps(v, hi);
+        }
+      }
+      _mm_storel_pd(&s.x, sxy);
+      _mm_storeh_pd(&s.y, sxy);
+      alignas(16) float lo4[4], hi4[4];
+      _mm_store_ps(lo4, lo);
+      _mm_store_ps(hi4, hi);
+      for (int a = 0; a < 3; ++a) {
+        s.lo[a] = lo4[a];
+        s.hi[a] = hi4[a];
+      }
+#else
       for (; x < w && row[x] == l; ++x) {
         const Point3f& p = prow[x];
         if (p.valid()) {
@@ -176,6 +203,7 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
           s.hi[2] = std::max(s.hi[2], p.z);
         }
       }
+#endif
       sums[k] = s;
       Region& r = out[k];
       r.pixels += static_cast<std::size_t>(x - x_begin);
