@@ -79,6 +79,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     *it->second = v;
   } else if (k == "crease_baseline") {
     c.crease_baseline = static_cast<int>(v);
+  } else if (k == "colour_spares_convex_folds") {
+    c.colour_spares_convex_folds = v != 0.0;
   } else if (k == "occluded_max_pixels") {
     c.occluded_max_pixels = static_cast<int>(v);
   } else if (k == "occluded_min_lines") {

@@ -968,7 +968,14 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     if (colour_edge > 0 && e.coloured >= 10 && 2 * e.coloured >= e.pairs) {
       const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
       const float dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
-      if (dc > colour_edge) is_concave = true;
+      // Not across a clear convex fold, depth-continuous along at least occlusion_contact of it
+      // (both convexity measures above convex_clear): that is an edge of one object whose faces
+      // differ in colour (a printed box's front and side, a can's label and lid); two objects
+      // in contact rarely meet at one (a thin book lying flush on a box's front edge does:
+      // docs/SEGMENTATION.md, "Colour edges at convex folds").
+      const bool clear_fold = c.colour_spares_convex_folds && contact >= c.occlusion_contact &&
+                              convexity > c.convex_clear && local > c.convex_clear;
+      if (dc > colour_edge && !clear_fold) is_concave = true;
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;

@@ -82,6 +82,10 @@ struct SegmenterConfig {
   /// seen beside or in front of another (docs/SEGMENTATION.md, same section).
   double occlusion_contact = 0.95;
   double convex_clear = 0.2;
+  /// A colour edge (two objects, like a concave fold) is not looked for across a clear convex
+  /// fold that is depth-continuous along at least occlusion_contact of it (both convexity
+  /// measures above convex_clear): that is an edge of one object whose faces differ in colour.
+  bool colour_spares_convex_folds = true;
   /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent
   /// exceeds plane_extent metres or it holds plane_share of the valid pixels.
   double plane_rms = 0.006;

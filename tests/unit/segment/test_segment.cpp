@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "test_support.hpp"
@@ -19,6 +20,7 @@ struct Box {
   Eigen::Vector3d lo, hi;  // world, metres, z up
   std::uint16_t label;
   Rgb8 colour;
+  std::optional<Rgb8> top = std::nullopt;  ///< colour of the faces across z, if another
 };
 
 struct Rendered {
@@ -56,6 +58,7 @@ Rendered render(const std::vector<Box>& boxes, const Intrinsics& k) {
       }
       for (const Box& b : boxes) {
         double t0 = 0, t1 = 1e9;
+        int entry = -1;  // the axis of the face the ray enters by
         bool hit = true;
         for (int a = 0; a < 3 && hit; ++a) {
           if (std::abs(dir(a)) < 1e-12) {
@@ -64,14 +67,17 @@ Rendered render(const std::vector<Box>& boxes, const Intrinsics& k) {
           }
           double ta = (b.lo(a) - eye(a)) / dir(a), tb = (b.hi(a) - eye(a)) / dir(a);
           if (ta > tb) std::swap(ta, tb);
-          t0 = std::max(t0, ta);
+          if (ta > t0) {
+            t0 = ta;
+            entry = a;
+          }
           t1 = std::min(t1, tb);
           hit = t0 <= t1;
         }
         if (hit && t0 < best) {
           best = t0;
           label = b.label;
-          colour = b.colour;
+          colour = entry == 2 && b.top ? *b.top : b.colour;
         }
       }
       const auto i = static_cast<std::size_t>(v * 640 + u);
@@ -127,6 +133,31 @@ TEST(Segmenter, SplitsABoxStandingOnABox) {
   EXPECT_GT(largest->normal.dot(s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
   ASSERT_TRUE(out.gravity.has_value());
   EXPECT_GT(out.gravity->dot(-s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
+}
+
+// A box whose top is printed in another colour than its sides (blue on red) is one region: a clear convex fold, depth-continuous along its length, is an edge of one object
+// whatever the colours. With that exemption off the colour edge cuts the top off.
+TEST(Segmenter, KeepsABoxWithDifferentlyColouredFacesWhole) {
+  const std::vector<Box> boxes = {
+      {{-0.10, 0.90, 0.0}, {0.10, 1.10, 0.15}, 20, {200, 40, 40}, Rgb8{40, 40, 200}}};
+  const Rendered s = render(boxes, vga());
+  auto score = [&](const SegmenterConfig& config) {
+    const Segmenter seg(Calibration::registered(vga(), "test"), config);
+    const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
+    return score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
+  };
+  const auto whole = score({});
+  ASSERT_EQ(whole.size(), 1u);
+  EXPECT_GT(whole[0].best_iou, 0.9);
+  EXPECT_FALSE(whole[0].over);
+  SegmenterConfig off;
+  off.colour_spares_convex_folds = false;
+  const auto cut = score(off);
+  std::printf("with the exemption: best IoU %.3f; without: %.3f\n", whole[0].best_iou,
+              cut[0].best_iou);
+  ASSERT_EQ(cut.size(), 1u);
+  EXPECT_TRUE(cut[0].over);
+  EXPECT_LT(cut[0].best_iou, 0.9);
 }
 
 // A wide box seen on both sides of a taller, narrower box standing in front of it is one region
