@@ -44,6 +44,19 @@ class UnionFind {
   std::vector<std::uint32_t> parent_;
 };
 
+#if defined(__SSE2__)
+/// Lanes 0-2 of two vectors (a box's lower and upper corners) into two arrays of 3 floats.
+void store_box(__m128 lo, __m128 hi, float* lo3, float* hi3) {
+  alignas(16) float l[4], h[4];
+  _mm_store_ps(l, lo);
+  _mm_store_ps(h, hi);
+  for (int k = 0; k < 3; ++k) {
+    lo3[k] = l[k];
+    hi3[k] = h[k];
+  }
+}
+#endif
+
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 /// How far (pixels) across unlabelled pixels two patches still count as neighbours.
 constexpr int kGap = 4;
@@ -180,13 +193,7 @@ std::vector<Region> describe_regions(const LabelImage& labels, const Cloud& clou
       }
       _mm_storel_pd(&s.x, sxy);
       _mm_storeh_pd(&s.y, sxy);
-      alignas(16) float lo4[4], hi4[4];
-      _mm_store_ps(lo4, lo);
-      _mm_store_ps(hi4, hi);
-      for (int a = 0; a < 3; ++a) {
-        s.lo[a] = lo4[a];
-        s.hi[a] = hi4[a];
-      }
+      store_box(lo, hi, s.lo, s.hi);
 #else
       for (; x < w && row[x] == l; ++x) {
         const Point3f& p = prow[x];
@@ -265,13 +272,7 @@ struct RunSums {
     _mm_storeu_pd(&a.spp[0], q01);
     _mm_storeu_pd(&a.spp[2], q23);
     _mm_storeu_pd(&a.spp[4], q45);
-    alignas(16) float l[4], h[4];
-    _mm_store_ps(l, lo);
-    _mm_store_ps(h, hi);
-    for (int k = 0; k < 3; ++k) {
-      a.lo[k] = l[k];
-      a.hi[k] = h[k];
-    }
+    store_box(lo, hi, a.lo, a.hi);
   }
   void add(const Point3f& p, const Point3f& n) {
     ++pixels;

@@ -135,27 +135,29 @@ TEST(Segmenter, SplitsABoxStandingOnABox) {
   EXPECT_GT(out.gravity->dot(-s.up_in_camera), std::cos(3.0 * M_PI / 180.0));
 }
 
+/// The scored objects of a rendered scene segmented with `config`.
+std::vector<ObjectScore> segment_and_score(const Rendered& s, const SegmenterConfig& config) {
+  const Segmenter seg(Calibration::registered(vga(), "test"), config);
+  const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
+  return score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
+}
+
 // A box whose top is printed in another colour than its sides (blue on red) is one region: a clear convex fold, depth-continuous along its length, is an edge of one object
 // whatever the colours. With that exemption off the colour edge cuts the top off.
 TEST(Segmenter, KeepsABoxWithDifferentlyColouredFacesWhole) {
   const std::vector<Box> boxes = {
       {{-0.10, 0.90, 0.0}, {0.10, 1.10, 0.15}, 20, {200, 40, 40}, Rgb8{40, 40, 200}}};
   const Rendered s = render(boxes, vga());
-  auto score = [&](const SegmenterConfig& config) {
-    const Segmenter seg(Calibration::registered(vga(), "test"), config);
-    const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
-    return score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
-  };
-  const auto whole = score({});
+  const auto whole = segment_and_score(s, {});
   ASSERT_EQ(whole.size(), 1u);
   EXPECT_GT(whole[0].best_iou, 0.9);
   EXPECT_FALSE(whole[0].over);
   SegmenterConfig off;
   off.colour_spares_convex_folds = false;
-  const auto cut = score(off);
+  const auto cut = segment_and_score(s, off);
+  ASSERT_EQ(cut.size(), 1u);
   std::printf("with the exemption: best IoU %.3f; without: %.3f\n", whole[0].best_iou,
               cut[0].best_iou);
-  ASSERT_EQ(cut.size(), 1u);
   EXPECT_TRUE(cut[0].over);
   EXPECT_LT(cut[0].best_iou, 0.9);
 }
@@ -166,12 +168,7 @@ TEST(Segmenter, JoinsTheTwoVisiblePartsOfAnOccludedBox) {
   const std::vector<Box> boxes = {{{-0.20, 1.20, 0.0}, {0.20, 1.30, 0.20}, 20, {200, 200, 60}},
                                   {{-0.05, 0.90, 0.0}, {0.05, 1.00, 0.50}, 30, {200, 60, 40}}};
   const Rendered s = render(boxes, vga());
-  auto score = [&](const SegmenterConfig& config) {
-    const Segmenter seg(Calibration::registered(vga(), "test"), config);
-    const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
-    return score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
-  };
-  const auto on = score({});
+  const auto on = segment_and_score(s, {});
   ASSERT_EQ(on.size(), 2u);
   for (const ObjectScore& o : on) {
     EXPECT_GT(o.best_iou, 0.85) << "object " << o.object;
@@ -180,7 +177,7 @@ TEST(Segmenter, JoinsTheTwoVisiblePartsOfAnOccludedBox) {
   }
   SegmenterConfig off;
   off.occluded_max_gap = 0.0;
-  const auto split = score(off);
+  const auto split = segment_and_score(s, off);
   ASSERT_EQ(split.size(), 2u);
   EXPECT_EQ(split[0].object, 2);
   EXPECT_TRUE(split[0].over);
@@ -194,9 +191,7 @@ TEST(Segmenter, KeepsTwoBoxesBehindAnOccluderApartWhenTheirFacesDoNotMeet) {
                                   {{0.01, 1.20, 0.0}, {0.22, 1.30, 0.20}, 30, {200, 200, 60}},
                                   {{-0.05, 0.90, 0.0}, {0.05, 1.00, 0.50}, 40, {200, 60, 40}}};
   const Rendered s = render(boxes, vga());
-  const Segmenter seg(Calibration::registered(vga(), "test"));
-  const DepthStageResult d = seg.depth_stage().process(s.depth, s.rgb);
-  const auto scores = score_osd_objects(s.truth, seg.segment(d, s.rgb).labels);
+  const auto scores = segment_and_score(s, {});
   ASSERT_EQ(scores.size(), 3u);
   for (const ObjectScore& o : scores) {
     EXPECT_GT(o.best_iou, 0.85) << "object " << o.object;
