@@ -73,7 +73,7 @@ void BM_Normals(benchmark::State& state) {
 BENCHMARK(BM_Normals)->Unit(benchmark::kMillisecond);
 
 /// Segmentation after the depth stage (the depth stage is not timed here); the second variant
-/// without the join across occluders (step 8), for that step's cost in the same run.
+/// without the join across occluders (docs/SEGMENTATION.md, step 9), for its cost in the same run.
 void BM_SegmentAfterDepth(benchmark::State& state, bool occluded_join) {
   if (!have(state)) return;
   SegmenterConfig config;
