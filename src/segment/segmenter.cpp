@@ -385,15 +385,17 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     for (std::size_t j = 1; j < runs.size(); ++j) {
       const Run& rb = runs[j];
       if (!is_object[rb.label]) continue;
-      // A cheap look back first: some other object region within reach, two or more runs back,
-      // with no plane and no run of B in between (the table before B is the common case).
+      // The look back from B ends at a run beyond reach, at a run of B itself, and at a plane
+      // (the table, a wall): a plane is not an occluder, and A is an object region.
+      auto ends_search = [&](const Run& r) {
+        return rb.begin - r.end - 1 > c.occluded_max_pixels || r.label == rb.label ||
+               (r.label && !is_object[r.label]);
+      };
+      // A cheap look back first: some other object region two or more runs back, with nothing
+      // that ends the search in between (the table before B is the common case).
       bool candidate = false;
       for (std::size_t k = j - 1; k-- > 0;) {
-        const Run& r = runs[k + 1];
-        if (rb.begin - r.end - 1 > c.occluded_max_pixels || r.label == rb.label ||
-            (r.label && !is_object[r.label])) {
-          break;
-        }
+        if (ends_search(runs[k + 1])) break;
         const std::uint16_t la = runs[k].label;
         if (la && is_object[la] && la != rb.label) {
           candidate = true;
@@ -413,11 +415,7 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
       std::size_t front = 0, front_object = 0, invalid = 0;
       for (std::size_t k = j; k-- > 0;) {
         const Run& r = runs[k];
-        if (rb.begin - r.end - 1 > c.occluded_max_pixels) break;
-        if (r.label == rb.label) break;
-        // A plane (the table, a wall) is not an occluder, and A is an object region: the search
-        // ends at the first plane.
-        if (r.label && !is_object[r.label]) break;
+        if (ends_search(r)) break;
         const int rlen = r.end - r.begin + 1;
         const bool neutral = r.label == 0 && rlen <= 3;
         std::size_t valid = 0, ahead = 0;
