@@ -50,7 +50,7 @@ constexpr float kSigmaZ0 = 0.0012f, kSigmaZ2 = 0.0019f, kSigmaZRef = 0.4f;
 
 /// Scratch buffers reused across calls on one thread (no allocation per frame after the first).
 struct Scratch {
-  std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, lo, vmax, vmin, rbuf;
+  std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, vmax, vmin, rbuf;
   std::vector<std::uint32_t> ia, im;
   std::vector<std::uint8_t> diff;
 };
@@ -118,80 +118,80 @@ void from_block(const float* src, std::size_t W, std::size_t rows, float* dst) {
 
 /// Running maximum of `hi` (0 where no reading) and minimum of the valid depths over a (2r+1)^2
 /// window clipped to the image (outside counts as neutral: 0 for the maximum, +inf for the
-/// minimum). Vertical pass: van Herk / Gil-Werman on whole rows (about three comparisons per
-/// pixel whatever r, vectorised across x); horizontal pass: log-step doubling on a padded row
-/// (ceil(log2(2r+1)) + 1 shifted max/min per pixel, vectorised).
-UNSTACK_VECTOR_CLONES void window_max_min(const float* depth, int w, int h, int r, float* out_max, float* out_min,
-                    Scratch& s) {
+/// minimum). Vertical pass: van Herk / Gil-Werman (about three comparisons per pixel whatever r,
+/// vectorised across x); horizontal pass: log-step doubling on a padded row (ceil(log2(2r+1)) + 1
+/// shifted max/min per pixel, vectorised).
+///
+/// Streamed by blocks of k = 2r + 1 padded rows: output row y needs the suffix extremes of y's
+/// block and the prefix extremes of the next block's row y + 2r, so only the suffix rows of one
+/// block and the prefix rows of two are kept (~0.3 MB at VGA, r = 8, in L2) instead of four
+/// frame-sized arrays swept from memory; each output row's horizontal pass follows at once.
+UNSTACK_VECTOR_CLONES void window_max_min(const float* depth, int w, int h, int r, float* out_max,
+                                          float* out_min, Scratch& s) {
   const int k = 2 * r + 1;
   const auto W = static_cast<std::size_t>(w);
-  const std::size_t n = W * static_cast<std::size_t>(h);
+  const auto K = static_cast<std::size_t>(k);
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  ensure(s.lo, n);
-  for (std::size_t i = 0; i < n; ++i) s.lo[i] = depth[i] > 0.0f ? depth[i] : kInf;
-  // Vertical van Herk over padded rows [-r, h + r): prefix (g) and suffix (sf) maxima/minima
-  // within blocks of k rows; the window of output row y is padded rows [y, y + 2r].
-  const int hp = h + 2 * r;
-  const int hpad = ((hp + k - 1) / k) * k;
-  const std::size_t rows = static_cast<std::size_t>(hpad) * W;
-  ensure(s.vmax, 2 * rows);
-  ensure(s.vmin, 2 * rows);
-  float* gmax = s.vmax.data();
-  float* smax = s.vmax.data() + rows;
-  float* gmin = s.vmin.data();
-  float* smin = s.vmin.data() + rows;
+  // Padded rows [-r, h + r) in blocks of k; the window of output row y is padded rows
+  // [y, y + 2r]: the suffix of y's block from y, and the prefix of the block of y + 2r (the next
+  // one, or y's own when y starts its block) up to y + 2r.
+  ensure(s.vmax, 3 * K * W);
+  ensure(s.vmin, 3 * K * W);
+  float* const smax = s.vmax.data();  // suffix extremes of block b
+  float* const smin = s.vmin.data();
+  float* gmax[2] = {smax + K * W, smax + 2 * K * W};  // prefix extremes of blocks b, b + 1
+  float* gmin[2] = {smin + K * W, smin + 2 * K * W};
   auto hi_row = [&](int i) -> const float* {
     return i >= r && i < r + h ? depth + static_cast<std::size_t>(i - r) * W : nullptr;
   };
-  auto lo_row = [&](int i) -> const float* {
-    return i >= r && i < r + h ? s.lo.data() + static_cast<std::size_t>(i - r) * W : nullptr;
+  // The minimum's source: the depth where measured, else +inf.
+  auto lo = [&](float z) { return z > 0.0f ? z : kInf; };
+  auto prefix = [&](int b, float* gm, float* gn) {
+    for (int j = 0; j < k; ++j) {
+      const float* vh = hi_row(b * k + j);
+      float* m = gm + static_cast<std::size_t>(j) * W;
+      float* n = gn + static_cast<std::size_t>(j) * W;
+      if (j == 0) {
+        for (std::size_t x = 0; x < W; ++x) {
+          m[x] = vh ? vh[x] : 0.0f;
+          n[x] = vh ? lo(vh[x]) : kInf;
+        }
+      } else if (vh) {
+        const float* pm = m - W;
+        const float* pn = n - W;
+        for (std::size_t x = 0; x < W; ++x) {
+          m[x] = std::max(pm[x], vh[x]);
+          n[x] = std::min(pn[x], lo(vh[x]));
+        }
+      } else {
+        std::copy(m - W, m, m);
+        std::copy(n - W, n, n);
+      }
+    }
   };
-  for (int b = 0; b < hpad; b += k) {
-    for (int i = b; i < b + k; ++i) {
-      const float* vh = hi_row(i);
-      const float* vl = lo_row(i);
-      float* gm = gmax + static_cast<std::size_t>(i) * W;
-      float* gn = gmin + static_cast<std::size_t>(i) * W;
-      if (i == b) {
+  auto suffix = [&](int b) {
+    for (int j = k - 1; j >= 0; --j) {
+      const float* vh = hi_row(b * k + j);
+      float* m = smax + static_cast<std::size_t>(j) * W;
+      float* n = smin + static_cast<std::size_t>(j) * W;
+      if (j == k - 1) {
         for (std::size_t x = 0; x < W; ++x) {
-          gm[x] = vh ? vh[x] : 0.0f;
-          gn[x] = vl ? vl[x] : kInf;
+          m[x] = vh ? vh[x] : 0.0f;
+          n[x] = vh ? lo(vh[x]) : kInf;
         }
       } else if (vh) {
-        const float* pm = gm - W;
-        const float* pn = gn - W;
+        const float* pm = m + W;
+        const float* pn = n + W;
         for (std::size_t x = 0; x < W; ++x) {
-          gm[x] = std::max(pm[x], vh[x]);
-          gn[x] = std::min(pn[x], vl[x]);
+          m[x] = std::max(pm[x], vh[x]);
+          n[x] = std::min(pn[x], lo(vh[x]));
         }
       } else {
-        std::copy(gm - W, gm, gm);
-        std::copy(gn - W, gn, gn);
+        std::copy(m + W, m + 2 * W, m);
+        std::copy(n + W, n + 2 * W, n);
       }
     }
-    for (int i = b + k - 1; i >= b; --i) {
-      const float* vh = hi_row(i);
-      const float* vl = lo_row(i);
-      float* sm = smax + static_cast<std::size_t>(i) * W;
-      float* sn = smin + static_cast<std::size_t>(i) * W;
-      if (i == b + k - 1) {
-        for (std::size_t x = 0; x < W; ++x) {
-          sm[x] = vh ? vh[x] : 0.0f;
-          sn[x] = vl ? vl[x] : kInf;
-        }
-      } else if (vh) {
-        const float* pm = sm + W;
-        const float* pn = sn + W;
-        for (std::size_t x = 0; x < W; ++x) {
-          sm[x] = std::max(pm[x], vh[x]);
-          sn[x] = std::min(pn[x], vl[x]);
-        }
-      } else {
-        std::copy(sm + W, sm + 2 * W, sm);
-        std::copy(sn + W, sn + 2 * W, sn);
-      }
-    }
-  }
+  };
   // Horizontal: per row, the vertical result padded by r neutral pixels either side, then
   // doubling: after step j the value at x is the extreme over [x, x + 2^j).
   int p = 1;
@@ -203,11 +203,8 @@ UNSTACK_VECTOR_CLONES void window_max_min(const float* depth, int w, int h, int 
   float* tm = bn + wp;
   float* tn = tm + wp;
   const auto R = static_cast<std::size_t>(r);
-  for (int y = 0; y < h; ++y) {
-    const float* a1 = smax + static_cast<std::size_t>(y) * W;
-    const float* a2 = smin + static_cast<std::size_t>(y) * W;
-    const float* e1 = gmax + static_cast<std::size_t>(y + 2 * r) * W;
-    const float* e2 = gmin + static_cast<std::size_t>(y + 2 * r) * W;
+  auto horizontal = [&](int y, const float* a1, const float* a2, const float* e1,
+                        const float* e2) {
     std::fill(bm, bm + R, 0.0f);
     std::fill(bn, bn + R, kInf);
     std::fill(bm + R + W, bm + wp, 0.0f);
@@ -240,6 +237,21 @@ UNSTACK_VECTOR_CLONES void window_max_min(const float* depth, int w, int h, int 
       om[x] = std::max(cm[x], cm[x + off]);
       on[x] = std::min(cn[x], cn[x + off]);
     }
+  };
+  int cur = 0;
+  if (h > 0) prefix(0, gmax[cur], gmin[cur]);
+  for (int b = 0; b * k < h; ++b) {
+    suffix(b);
+    const int nxt = 1 - cur;
+    prefix(b + 1, gmax[nxt], gmin[nxt]);
+    for (int j = 0; j < k && b * k + j < h; ++j) {
+      const std::size_t o = static_cast<std::size_t>(j) * W;
+      // Row y + 2r of padded rows: the last of block b when j == 0, else row j - 1 of block b + 1.
+      const float* e1 = j == 0 ? gmax[cur] + (K - 1) * W : gmax[nxt] + (o - W);
+      const float* e2 = j == 0 ? gmin[cur] + (K - 1) * W : gmin[nxt] + (o - W);
+      horizontal(b * k + j, smax + o, smin + o, e1, e2);
+    }
+    cur = nxt;
   }
 }
 
