@@ -51,7 +51,7 @@ constexpr float kSigmaZ0 = 0.0012f, kSigmaZ2 = 0.0019f, kSigmaZRef = 0.4f;
 /// Scratch buffers reused across calls on one thread (no allocation per frame after the first).
 struct Scratch {
   std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, vmax, vmin, rbuf;
-  std::vector<std::uint32_t> ia, im;
+  std::vector<std::uint32_t> ia, im, fd, ca, cm;
   std::vector<std::uint8_t> diff;
 };
 Scratch& scratch() {
@@ -430,8 +430,12 @@ UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, doubl
 constexpr double kFixed = 1e4;  // 0.1 mm
 /// A depth's value in the integral images (0 where not measured): integrals and direct_box_sums
 /// add the same values, so their box sums are equal.
+/// Depths beyond 100 m (never a Kinect reading) count as 100 m, which keeps the conversion in
+/// int32 range (it vectorises; a direct conversion to unsigned does not without AVX-512).
 inline std::uint32_t fixed_depth(float z) {
-  return static_cast<std::uint32_t>(static_cast<double>(z > 0.0f ? z : 0.0f) * kFixed + 0.5);
+  const float c = z > 0.0f ? std::min(z, 100.0f) : 0.0f;
+  return static_cast<std::uint32_t>(
+      static_cast<std::int32_t>(static_cast<double>(c) * kFixed + 0.5));
 }
 /// The filter's rule for measured pixels (z > 0: the guided estimate where it is within
 /// smooth_k sigma_z of z, else z) on four pixels at a time from i while all four are measured;
@@ -521,6 +525,107 @@ int direct_box_sums(const float* depth, int w, int h, int x, int y, int r, doubl
   return (x1 - x0) * (y1 - y0);
 }
 
+UNSTACK_VECTOR_CLONES void fixed_depths(const float* depth, std::size_t n, std::uint32_t* out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = fixed_depth(depth[i]);
+}
+
+/// Adds (or subtracts) one row's fixed-point depths and validity to the column sums.
+UNSTACK_VECTOR_CLONES void column_add(std::uint32_t* ca, std::uint32_t* cm, const std::uint32_t* fd,
+                                      const float* d, std::size_t w, bool subtract) {
+  if (subtract) {
+    for (std::size_t x = 0; x < w; ++x) {
+      ca[x] -= fd[x];
+      cm[x] -= d[x] > 0.0f ? 1u : 0u;
+    }
+  } else {
+    for (std::size_t x = 0; x < w; ++x) {
+      ca[x] += fd[x];
+      cm[x] += d[x] > 0.0f ? 1u : 0u;
+    }
+  }
+}
+
+/// The box sums of box_sums / direct_box_sums over the (2r+1)^2 window, for pixels visited in
+/// raster order (the filter's fallback holes, often ten thousand at a frame's invalid borders),
+/// without integral images: the window's column sums over its rows are kept for the current row
+/// (moved down by the rows entering and leaving it, or recomputed after a jump), and its sum
+/// along the row slides with the pixel (columns entering and leaving). Unsigned 32-bit sums of
+/// the same fixed-point values: equal to the other two.
+class ColumnBoxSums {
+ public:
+  ColumnBoxSums(const float* depth, int w, int h, int r, Scratch& s)
+      : d_(depth), w_(w), h_(h), r_(r), W_(static_cast<std::size_t>(w)) {
+    const std::size_t n = W_ * static_cast<std::size_t>(h);
+    ensure(s.fd, n);
+    ensure(s.ca, W_);
+    ensure(s.cm, W_);
+    fd_ = s.fd.data();
+    ca_ = s.ca.data();
+    cm_ = s.cm.data();
+    fixed_depths(depth, n, fd_);
+  }
+
+  /// Sums at (x, y); y never decreases between calls. Returns the clipped window's area.
+  int at(int x, int y, double& sa, double& sm) {
+    if (y != row_) move_to_row(y);
+    const int x0 = std::max(0, x - r_), x1 = std::min(w_, x + r_ + 1);
+    if (x0 >= wx1_ || x1 <= wx0_) {  // no overlap with the last window: start empty at x0
+      sum_a_ = sum_m_ = 0;
+      wx0_ = wx1_ = x0;
+    }
+    for (; wx1_ < x1; ++wx1_) add_column(wx1_, true);
+    for (; wx1_ > x1; --wx1_) add_column(wx1_ - 1, false);
+    for (; wx0_ < x0; ++wx0_) add_column(wx0_, false);
+    for (; wx0_ > x0; --wx0_) add_column(wx0_ - 1, true);
+    sa = static_cast<double>(sum_a_) / kFixed;
+    sm = static_cast<double>(sum_m_);
+    return (x1 - x0) * (ry1_ - ry0_);
+  }
+
+ private:
+  void add_column(int x, bool add) {
+    const auto X = static_cast<std::size_t>(x);
+    if (add) {
+      sum_a_ += ca_[X];
+      sum_m_ += cm_[X];
+    } else {
+      sum_a_ -= ca_[X];
+      sum_m_ -= cm_[X];
+    }
+  }
+  void add_row(int y, bool subtract) {
+    const std::size_t o = static_cast<std::size_t>(y) * W_;
+    column_add(ca_, cm_, fd_ + o, d_ + o, W_, subtract);
+  }
+  void move_to_row(int y) {
+    const int y0 = std::max(0, y - r_), y1 = std::min(h_, y + r_ + 1);
+    // Moving costs the rows entering and leaving; starting afresh, the window's rows.
+    if (row_ < 0 || (y0 - ry0_) + (y1 - ry1_) >= y1 - y0) {
+      std::fill(ca_, ca_ + W_, 0u);
+      std::fill(cm_, cm_ + W_, 0u);
+      for (int yy = y0; yy < y1; ++yy) add_row(yy, false);
+    } else {
+      for (int yy = ry1_; yy < y1; ++yy) add_row(yy, false);
+      for (int yy = ry0_; yy < y0; ++yy) add_row(yy, true);
+    }
+    row_ = y;
+    ry0_ = y0;
+    ry1_ = y1;
+    wx0_ = wx1_ = 0;  // the row sums are of the old columns: start afresh
+    sum_a_ = sum_m_ = 0;
+  }
+
+  const float* d_;
+  int w_, h_, r_;
+  std::size_t W_;
+  std::uint32_t* fd_ = nullptr;
+  std::uint32_t* ca_ = nullptr;
+  std::uint32_t* cm_ = nullptr;
+  int row_ = -1, ry0_ = 0, ry1_ = 0;
+  int wx0_ = 0, wx1_ = 0;
+  std::uint32_t sum_a_ = 0, sum_m_ = 0;
+};
+
 }  // namespace
 
 std::string to_string(DepthFilter filter) {
@@ -574,13 +679,14 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     ga[i] = v ? d[i] : 0.0f;
     gm[i] = v ? 1.0f : 0.0f;
   }
-  // The unguided box estimate over fill_radius (holes the guided window cannot reach) comes from
-  // integral images of (depth x validity, validity), read only at holes: built when the box
-  // filter needs them, else only when the first such hole is met (often none is).
-  // Their buffers are reserved at once all the same: thread-local scratch that lives across
-  // frames (allocated lazily, it let the heap top be trimmed and re-faulted on every frame).
+  // The box filter reads integral images of (depth x validity, validity); the holes the guided
+  // window cannot reach take the unguided box estimate over fill_radius from those when they
+  // exist, else from direct or running column sums (below). The buffers are reserved at once all
+  // the same: thread-local scratch that lives across frames (allocated lazily, it let the heap
+  // top be trimmed and re-faulted on every frame).
   ensure(s.ia, (W + 1) * (static_cast<std::size_t>(h) + 1));
   ensure(s.im, (W + 1) * (static_cast<std::size_t>(h) + 1));
+  ensure(s.fd, n);
   bool have_integrals = false;
   auto need_integrals = [&] {
     if (have_integrals) return;
@@ -692,19 +798,23 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     }
   }
   // Holes without enough guided support take the unguided box estimate over the fill window:
-  // summed directly when they are few (often none or a few hundred), else from the integral
-  // images. Both give the same fixed-point sums, so the same fill.
+  // from the integral images when the box filter built them, summed directly when the holes
+  // are few (often none or a few hundred), else from running column sums (ColumnBoxSums). All
+  // three give the same fixed-point sums, so the same fill.
   const auto box_area = static_cast<std::size_t>(2 * fr + 1) * static_cast<std::size_t>(2 * fr + 1);
   const bool direct = !have_integrals && fallback.size() * box_area <= n;
+  std::optional<ColumnBoxSums> columns;
+  if (!have_integrals && !direct) columns.emplace(d, w, h, fr, s);
   for (const std::uint32_t i : fallback) {
     const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
     double sa = 0, sm = 0;
     int area = 0;
-    if (direct) {
+    if (have_integrals) {
+      area = box_sums(s, w, h, x, y, fr, sa, sm);
+    } else if (direct) {
       area = direct_box_sums(d, w, h, x, y, fr, sa, sm);
     } else {
-      need_integrals();
-      area = box_sums(s, w, h, x, y, fr, sa, sm);
+      area = columns->at(x, y, sa, sm);
     }
     if (!(sm >= static_cast<double>(min_support) * area)) continue;
     const auto fill = static_cast<float>(sa / sm);

@@ -2,7 +2,9 @@
 // the filter comparison on OSD frames with known-valid pixels blanked out.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -70,6 +72,108 @@ TEST(DepthStage, FillsAHoleInsideOneSurface) {
   EXPECT_NEAR(out.at(101, 101), 1.0f, 1e-4f);
   EXPECT_EQ(filled.at(101, 101), 1);
   EXPECT_EQ(filled.at(50, 50), 0);
+}
+
+/// The fill of the holes the guided window cannot reach, as DepthStageConfig documents it: the
+/// mean of the valid depths over the (2 fill_radius + 1)^2 window clipped to the image, in the
+/// filter's fixed point (0.1 mm), where they are at least min_support of the window and span
+/// less than spread_abs + spread_rel z^2; else no depth.
+float reference_fallback_fill(const std::vector<float>& d, int w, int h, int x, int y,
+                              const DepthStageConfig& c) {
+  const int r = c.fill_radius;
+  std::uint32_t sum = 0, count = 0;
+  float hi = 0.0f, lo = std::numeric_limits<float>::infinity();
+  const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
+  const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
+  for (int yy = y0; yy < y1; ++yy) {
+    for (int xx = x0; xx < x1; ++xx) {
+      const float z = d[static_cast<std::size_t>(yy * w + xx)];
+      if (!(z > 0.0f)) continue;
+      sum += static_cast<std::uint32_t>(static_cast<double>(z) * 1e4 + 0.5);
+      ++count;
+      hi = std::max(hi, z);
+      lo = std::min(lo, z);
+    }
+  }
+  const int area = (x1 - x0) * (y1 - y0);
+  if (count == 0 || !(count >= static_cast<double>(static_cast<float>(c.min_support)) * area)) {
+    return 0.0f;
+  }
+  const auto fill = static_cast<float>(static_cast<double>(sum) / 1e4 / count);
+  const bool flat = hi - lo < static_cast<float>(c.spread_abs) +
+                                  static_cast<float>(c.spread_rel) * fill * fill;
+  return flat ? fill : 0.0f;
+}
+
+// Holes the guided filter cannot reach take the unguided box estimate: summed directly when they
+// are few, from running column sums when they are many, from the integral images after the box
+// filter. On a black-and-white checkerboard the domain transform joins no two pixels, so every
+// hole is such a hole; a sloped plane with a 10 cm step (holes near it stay empty). Every hole
+// is compared with the rule computed here pixel by pixel, in both regimes of the count.
+TEST(DepthStage, HolesBeyondTheGuidedWindowTakeTheBoxMeanOfTheFillWindow) {
+  constexpr int w = 640, h = 480;
+  std::vector<Rgb8> rgb(static_cast<std::size_t>(w * h));
+  std::vector<float> plane(static_cast<std::size_t>(w * h));
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const auto i = static_cast<std::size_t>(y * w + x);
+      rgb[i] = (x + y) % 2 == 0 ? Rgb8{0, 0, 0} : Rgb8{255, 255, 255};
+      plane[i] = 1.0f + 0.0005f * static_cast<float>(x) + 0.0003f * static_cast<float>(y) +
+                 (x >= 400 ? 0.1f : 0.0f);
+    }
+  }
+  std::mt19937 rng(7);
+  struct Case {
+    const char* name;
+    double share;  // of pixels made holes at random
+    bool block;    // and a 40 x 30 hole across the step
+  };
+  for (const Case& k : {Case{"few holes", 0.002, false}, Case{"many holes", 0.25, true}}) {
+    std::vector<float> depth = plane;
+    std::bernoulli_distribution hole(k.share);
+    for (float& z : depth) {
+      if (hole(rng)) z = 0.0f;
+    }
+    if (k.block) {
+      for (int y = 200; y < 230; ++y) {
+        for (int x = 380; x < 420; ++x) depth[static_cast<std::size_t>(y * w + x)] = 0.0f;
+      }
+    }
+    std::size_t holes = 0, filled_holes = 0;
+    for (const DepthFilter f : {DepthFilter::kDomainTransform, DepthFilter::kBox}) {
+      DepthStageConfig c;
+      c.filter = f;
+      const DepthStage stage(Calibration::registered(vga(), "test"), c);
+      const DepthImage out = stage.filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          if (depth[static_cast<std::size_t>(y * w + x)] > 0.0f) continue;
+          if (f == DepthFilter::kBox) {
+            // The box filter's own window (radius) first: holes it supports are not compared.
+            int valid = 0, area = 0;
+            for (int yy = std::max(0, y - c.radius); yy < std::min(h, y + c.radius + 1); ++yy) {
+              for (int xx = std::max(0, x - c.radius); xx < std::min(w, x + c.radius + 1); ++xx) {
+                ++area;
+                valid += depth[static_cast<std::size_t>(yy * w + xx)] > 0.0f ? 1 : 0;
+              }
+            }
+            if (static_cast<float>(valid) / static_cast<float>(area) >=
+                static_cast<float>(c.min_support)) {
+              continue;
+            }
+          }
+          const float want = reference_fallback_fill(depth, w, h, x, y, c);
+          ++holes;
+          filled_holes += want > 0.0f ? 1 : 0;
+          ASSERT_NEAR(out.at(x, y), want, 1e-6f)
+              << k.name << ", " << to_string(f) << ", hole at " << x << "," << y;
+        }
+      }
+    }
+    // Both outcomes occur: filled on the plane, left empty across the step.
+    EXPECT_GT(filled_holes, holes / 2) << k.name;
+    EXPECT_LT(filled_holes, holes) << k.name;
+  }
 }
 
 // A tilted plane: normals within 1 degree of the true one, gravity opposite to it.
