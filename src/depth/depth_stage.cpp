@@ -1217,17 +1217,28 @@ std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& no
   float off = best_off[slot];
   std::size_t count = 0;
   for (int round = 0; round < 2; ++round) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d sum_pp = Eigen::Matrix3d::Zero();
+    // The six distinct sums of the outer products in scalars (an Eigen 3x3 per sample cost
+    // five times as much); the same products, added in the same order.
+    double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
     count = 0;
     for (std::size_t i = 0; i < count_all; ++i) {
       if (!inlier(n, off, i)) continue;
-      const Eigen::Vector3d v(px[i], py[i], pz[i]);
-      sum += v;
-      sum_pp += v * v.transpose();
+      const double x = px[i], y = py[i], z = pz[i];
+      sx += x;
+      sy += y;
+      sz += z;
+      sxx += x * x;
+      sxy += x * y;
+      sxz += x * z;
+      syy += y * y;
+      syz += y * z;
+      szz += z * z;
       ++count;
     }
     if (count < 3) break;
+    const Eigen::Vector3d sum(sx, sy, sz);
+    Eigen::Matrix3d sum_pp;
+    sum_pp << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
     const Eigen::Vector3d mean = sum / static_cast<double>(count);
     const Eigen::Matrix3d cov = sum_pp / static_cast<double>(count) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
