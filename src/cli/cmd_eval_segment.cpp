@@ -60,6 +60,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"occlusion_contact", &c.occlusion_contact},
                                       {"convex_clear", &c.convex_clear},
                                       {"planar_rms", &c.planar_rms},
+                                      {"planar_min_width", &c.planar_min_width},
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},
                                       {"plane_angle_deg", &c.plane_angle_deg},

@@ -905,7 +905,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
   }
 
-  std::vector<std::uint8_t> planar(np, 0);
+  // planar: the plane fit's residual is small (steps and folds); face: also at least
+  // planar_min_width pixels wide (folds only). A strip of pixels lies on a line, which fits any
+  // plane: the width is that of a rectangle with the patch's pixel count and its aspect ratio,
+  // sqrt(pixels x L / W) with L / W = sqrt(lambda_max / lambda_mid) of its 3D scatter.
+  std::vector<std::uint8_t> planar(np, 0), face(np, 0);
   for (std::uint32_t p = 0; p < np; ++p) {
     const PatchStats& st = stats[p];
     if (st.pixels < c.min_patch_pixels) continue;
@@ -913,8 +917,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const Eigen::Matrix3d cov =
         st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const double rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+    const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);
+    const double rms = std::sqrt(ev(0));
     planar[p] = rms < c.planar_rms + 1.5 * kinect_sigma_z(mean.z()) ? 1 : 0;
+    const double width =
+        ev(2) > 0.0 ? std::sqrt(static_cast<double>(st.pixels) * std::sqrt(ev(1) / ev(2))) : 0.0;
+    face[p] = planar[p] && width >= c.planar_min_width ? 1 : 0;
   }
 
   // 4. Merge patches into objects. Each edge is classified once: mergeable (convex or flat and
@@ -950,7 +958,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double an = across.norm();
     const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
     bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
-                      (planar[a] || planar[b]);
+                      (face[a] || face[b]);
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
     // box, a box on a wider box, a lower box beside a higher one): the step between them is the
     // boundary of two objects, like a concave fold.

@@ -74,6 +74,11 @@ struct SegmenterConfig {
   /// A patch is planar when its plane-fit RMS is below planar_rms + 1.5 sigma_z (metres). Only
   /// a concave boundary with a planar side separates two objects.
   double planar_rms = 0.003;
+  /// ... and, for the concave-fold test, at least this wide in pixels (its in-plane width
+  /// estimated as sqrt(pixels x sqrt(lambda_mid / lambda_max)) of its 3D scatter): the one-pixel
+  /// strips a fold breaks into (each row of the fold its own patch) are collinear, so fit any
+  /// plane, and their mean normals turn either way; 0 disables.
+  double planar_min_width = 3.0;
   /// Minimum share of a patch boundary that must be depth-continuous for a merge.
   double min_contact = 0.5;
   /// ... and at least occlusion_contact of it unless the boundary is clearly convex (the LCCP

@@ -277,22 +277,25 @@ TEST(Segmenter, BeatsPclOrganisedPipelineOnOsdScenes) {
   EXPECT_LE(a.under, b.under);
 }
 
+/// The score of ground-truth object `object` of an OSD learn frame segmented with `config`.
+ObjectScore osd_object_score(const std::string& name, int object, const SegmenterConfig& config) {
+  auto rec = open_pcd(testing::real_data("osd-learn/" + name));
+  const Frame f = *rec->next();
+  const Segmenter seg(rec->info().calibration, config);
+  for (const ObjectScore& o : score_osd_objects(*f.labels(), seg.segment(f).labels)) {
+    if (o.object == object) return o;
+  }
+  ADD_FAILURE() << name << ": no object " << object;
+  return ObjectScore{};
+}
+
 // learn28 and learn31 (a box behind a standing box that hides its middle): the OSD labels give
 // both visible parts the same object; the segmenter joins them (IoU >= 0.8, not over-segmented)
 // and, with the join off, splits them.
 TEST(Segmenter, JoinsOccludedObjectPartsInOsdLearn28And31) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn28.pcd");
   for (const char* name : {"learn28.pcd", "learn31.pcd"}) {
-    auto rec = open_pcd(testing::real_data(std::string("osd-learn/") + name));
-    const Frame f = *rec->next();
-    auto object3 = [&](const SegmenterConfig& config) {
-      const Segmenter seg(rec->info().calibration, config);
-      for (const ObjectScore& o : score_osd_objects(*f.labels(), seg.segment(f).labels)) {
-        if (o.object == 3) return o;
-      }
-      ADD_FAILURE() << name << ": no object 3";
-      return ObjectScore{};
-    };
+    auto object3 = [&](const SegmenterConfig& config) { return osd_object_score(name, 3, config); };
     const ObjectScore on = object3({});
     EXPECT_GE(on.best_iou, 0.8) << name;
     EXPECT_FALSE(on.over) << name;
@@ -303,6 +306,23 @@ TEST(Segmenter, JoinsOccludedObjectPartsInOsdLearn28And31) {
     EXPECT_TRUE(split.over) << name;
     EXPECT_LT(split.best_iou, 0.6) << name;
   }
+}
+
+// learn14 (a white box lying on its side, its front face green, behind an orange box): the fold
+// between its top and its front breaks into one-pixel strips, one per row, whose mean normals
+// make one pair of strips look concave; strips are not faces, so the box stays one region
+// (IoU >= 0.8, not over-segmented). With the width test off its front face is cut off.
+TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn14.pcd");
+  const ObjectScore whole = osd_object_score("learn14.pcd", 3, {});
+  EXPECT_GE(whole.best_iou, 0.8);
+  EXPECT_FALSE(whole.over);
+  EXPECT_FALSE(whole.under);
+  SegmenterConfig off;
+  off.planar_min_width = 0.0;
+  const ObjectScore cut = osd_object_score("learn14.pcd", 3, off);
+  EXPECT_TRUE(cut.over);
+  EXPECT_LT(cut.best_iou, 0.8);
 }
 
 // learn20 (a box standing on a flat box): both boxes are found, each with IoU >= 0.5.
