@@ -359,10 +359,10 @@ TEST(Faults, SignalDuringAGapInPacedReplay) {
             4)
       << e;
   EXPECT_EQ(replayed, events.size()) << e;
+  // Every frame before the gap is either out or counted as dropped: paced replay drops frames
+  // when processing falls behind the recorded rate, which a loaded machine does (3 of 20 seen
+  // with the tests running two at a time), so no count of drops is asserted.
   EXPECT_EQ(events.size() + dropped, static_cast<std::size_t>(kBeforeGap)) << e;
-  if (testing::time_scale() == 1.0) {
-    EXPECT_EQ(dropped, 0u) << e;
-  }
   EXPECT_NE(e.find("interrupted"), std::string::npos) << e;
 }
 
