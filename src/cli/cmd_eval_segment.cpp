@@ -82,6 +82,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.crease_baseline = static_cast<int>(v);
   } else if (k == "colour_spares_convex_folds") {
     c.colour_spares_convex_folds = v != 0.0;
+  } else if (k == "join_strip_groups") {
+    c.join_strip_groups = v != 0.0;
   } else if (k == "occluded_max_pixels") {
     c.occluded_max_pixels = static_cast<int>(v);
   } else if (k == "occluded_min_lines") {

@@ -909,7 +909,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // planar_min_width pixels wide (folds only). A strip of pixels lies on a line, which fits any
   // plane: the width is that of a rectangle with the patch's pixel count and its aspect ratio,
   // sqrt(pixels x L / W) with L / W = sqrt(lambda_max / lambda_mid) of its 3D scatter.
-  std::vector<std::uint8_t> planar(np, 0), face(np, 0);
+  std::vector<std::uint8_t> planar(np, 0), face(np, 0), wide(np, 0);
   for (std::uint32_t p = 0; p < np; ++p) {
     const PatchStats& st = stats[p];
     if (st.pixels < c.min_patch_pixels) continue;
@@ -922,7 +922,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     planar[p] = rms < c.planar_rms + 1.5 * kinect_sigma_z(mean.z()) ? 1 : 0;
     const double width =
         ev(2) > 0.0 ? std::sqrt(static_cast<double>(st.pixels) * std::sqrt(ev(1) / ev(2))) : 0.0;
-    face[p] = planar[p] && width >= c.planar_min_width ? 1 : 0;
+    wide[p] = width >= c.planar_min_width ? 1 : 0;
+    face[p] = planar[p] && wide[p] ? 1 : 0;
   }
 
   // 4. Merge patches into objects. Each edge is classified once: mergeable (convex or flat and
@@ -1034,6 +1035,48 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     members[g].insert(members[g].end(), members[o].begin(), members[o].end());
     members[o].clear();
     members[o].shrink_to_fit();
+  }
+
+  // 4b. A group made of strips only (no patch planar_min_width wide: a band of the fold between
+  //     an object and the table, cut off from the object by a concave link between a strip and
+  //     its face) that borders the dominant plane and exactly one object group (one with a wide
+  //     patch), depth-continuously, joins that object; otherwise it would stay a phantom object
+  //     along the object's foot. A strip group bordering no object (a thin object on the
+  //     table), two (a band between two objects) or not the plane (a thin object lying on
+  //     another) stays as it is.
+  if (c.planar_min_width > 0 && c.join_strip_groups) {
+    std::vector<std::uint8_t> gwide(np, 0), gtable(np, 0);
+    for (std::uint32_t p = 0; p < np; ++p) {
+      const std::uint32_t g = groups.find(p);
+      if (wide[p]) gwide[g] = 1;
+      if (patch_plane[p]) gtable[g] = 1;
+    }
+    constexpr std::uint32_t kMany = kNone - 1;
+    std::vector<std::uint32_t> only(np, kNone);  // the one object group bordering a strip group
+    std::vector<std::uint8_t> on_plane(np, 0);   // a strip group bordering the dominant plane
+    auto note = [&](std::uint32_t g, std::uint32_t o) {
+      if (gwide[g] || gtable[g]) return;
+      if (gtable[o]) {
+        on_plane[g] = 1;
+      } else if (!gwide[o]) {
+        return;  // another strip group: not an object
+      } else if (only[g] == kNone) {
+        only[g] = o;
+      } else if (only[g] != o) {
+        only[g] = kMany;
+      }
+    };
+    for (const auto& [key, e] : edges) {
+      if (e.continuous < 2) continue;
+      const std::uint32_t ga = groups.find(static_cast<std::uint32_t>(key >> 32));
+      const std::uint32_t gb = groups.find(static_cast<std::uint32_t>(key & 0xffffffffu));
+      if (ga == gb) continue;
+      note(ga, gb);
+      note(gb, ga);
+    }
+    for (std::uint32_t g = 0; g < np; ++g) {
+      if (on_plane[g] && only[g] != kNone && only[g] != kMany) groups.unite(g, only[g]);
+    }
   }
 
   // 5. Groups to regions: size, plane classification, small groups dropped.

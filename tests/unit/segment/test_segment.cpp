@@ -325,6 +325,31 @@ TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
   EXPECT_LT(cut.best_iou, 0.8);
 }
 
+// learn6 (a small box standing in front of a larger one): the fold between the small box's foot
+// and the table breaks into strips, and the lower ones, bent towards the table, meet the box's
+// front at a concave link; joined to the one object they border, they are no object of their
+// own: as many object regions as objects, each with IoU >= 0.9. With the join off the band is a
+// third object region.
+TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
+  UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn6.pcd");
+  auto rec = open_pcd(testing::real_data("osd-learn/learn6.pcd"));
+  const Frame f = *rec->next();
+  auto objects = [&](const SegmenterConfig& config) {
+    const Segmenter seg(rec->info().calibration, config);
+    const Segmentation s = seg.segment(f);
+    std::size_t n = 0;
+    for (const Region& r : s.regions) n += r.kind == RegionKind::kObject ? 1 : 0;
+    for (const ObjectScore& o : score_osd_objects(*f.labels(), s.labels)) {
+      EXPECT_GE(o.best_iou, 0.9) << "object " << o.object;
+    }
+    return n;
+  };
+  EXPECT_EQ(objects({}), 2u);
+  SegmenterConfig off;
+  off.join_strip_groups = false;
+  EXPECT_EQ(objects(off), 3u);
+}
+
 // learn20 (a box standing on a flat box): both boxes are found, each with IoU >= 0.5.
 TEST(Segmenter, SplitsStackedBoxesInOsdLearn20) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn20.pcd");
