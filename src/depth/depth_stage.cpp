@@ -428,8 +428,8 @@ UNSTACK_VECTOR_CLONES void domain_transform(const Rgb8* rgb, int w, int h, doubl
 /// validity, in 32-bit unsigned arithmetic: a box sum taken from them is exact (wrap-around
 /// cancels) as long as the box's own sum fits in 32 bits (radius up to ~100 pixels at 10 m).
 constexpr double kFixed = 1e4;  // 0.1 mm
-/// A depth's value in the integral images (0 where not measured): integrals and direct_box_sums
-/// add the same values, so their box sums are equal.
+/// A depth's value in the box sums (0 where not measured): integrals, direct_box_sums and
+/// ColumnBoxSums add the same values, so their box sums are equal.
 /// Depths beyond 100 m (never a Kinect reading) count as 100 m, which keeps the conversion in
 /// int32 range (it vectorises; a direct conversion to unsigned does not without AVX-512).
 inline std::uint32_t fixed_depth(float z) {
@@ -1218,7 +1218,8 @@ std::optional<PlaneFit> dominant_plane(const Cloud& cloud, const NormalImage& no
   std::size_t count = 0;
   for (int round = 0; round < 2; ++round) {
     // The six distinct sums of the outer products in scalars (an Eigen 3x3 per sample cost
-    // five times as much); the same products, added in the same order.
+    // three times as much: 0.25 against 0.08 ms on OSD learn20); the same products, added in the
+    // same order.
     double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
     count = 0;
     for (std::size_t i = 0; i < count_all; ++i) {
