@@ -79,9 +79,10 @@ struct SegmenterConfig {
   /// strips a fold breaks into (each row of the fold its own patch) are collinear, so fit any
   /// plane, and their mean normals turn either way; 0 disables.
   double planar_min_width = 3.0;
-  /// A group of strips only (no patch planar_min_width wide) that borders exactly one other
-  /// object group depth-continuously joins it: the band along an object's foot, cut off from the
-  /// object by a concave strip, is not an object of its own.
+  /// A group of strips only (no patch planar_min_width wide) that borders, depth-continuously,
+  /// the dominant plane and exactly one object group (one with a patch that wide) joins it: the
+  /// band along an object's foot, cut off from the object by a concave strip, is not an object
+  /// of its own.
   bool join_strip_groups = true;
   /// Minimum share of a patch boundary that must be depth-continuous for a merge.
   double min_contact = 0.5;
