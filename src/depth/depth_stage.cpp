@@ -687,12 +687,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   ensure(s.ia, (W + 1) * (static_cast<std::size_t>(h) + 1));
   ensure(s.im, (W + 1) * (static_cast<std::size_t>(h) + 1));
   ensure(s.fd, n);
-  bool have_integrals = false;
-  auto need_integrals = [&] {
-    if (have_integrals) return;
-    integrals(d, w, h, s);
-    have_integrals = true;
-  };
+  bool have_integrals = false;  // built by the box filter only
 
   // Normalised convolution: filter (depth x validity, validity) together, divide. Each filter is
   // linear in its source for a fixed guide, so the ratio is the guide-weighted mean over valid
@@ -734,7 +729,8 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
       break;
     }
     default:  // box over radius r, from the integral images
-      need_integrals();
+      integrals(d, w, h, s);
+      have_integrals = true;
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
           double sa = 0, sm = 0;
