@@ -92,6 +92,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.depth.radius = static_cast<int>(v);
   } else if (k == "dt_iterations") {
     c.depth.dt_iterations = static_cast<int>(v);
+  } else if (k == "speckle_radius") {
+    c.depth.speckle_radius = static_cast<int>(v);
   } else if (k == "fill_radius") {
     c.depth.fill_radius = static_cast<int>(v);
   } else if (k == "normal_radius") {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
@@ -525,6 +526,107 @@ int direct_box_sums(const float* depth, int w, int h, int x, int y, int r, doubl
   return (x1 - x0) * (y1 - y0);
 }
 
+/// The speckle rule's quadrant test (r <= 7) for any pixel, from bit sets: whether each of the
+/// four quadrants of the (2r+1)^2 window around (x, y) (a partition of the window without its
+/// centre, turning by a quarter: dx > 0 and dy >= 0, dx <= 0 and dy > 0, and their opposites)
+/// holds a measured pixel. A hole on the far side of the edge of the measured data has an empty
+/// quadrant, so it is never extrapolated into. Most holes that reach the rule lie along such an
+/// edge, ten thousand or more in a frame with a wide unmeasured border: one bit per pixel, and
+/// per row the OR over the rows each quadrant spans, make the test four bit-field reads.
+class SpeckleQuadrants {
+ public:
+  SpeckleQuadrants(const float* depth, int w, int h, int r)
+      : w_(w), h_(h), r_(r), words_(static_cast<std::size_t>(w + 63) / 64 + 1) {
+    const auto H = static_cast<std::size_t>(h);
+    // Every word read later is written first (rows r .. h-r-1 only: all() is false elsewhere).
+    auto bits = std::make_unique_for_overwrite<std::uint64_t[]>(H * words_);
+    for (std::size_t y = 0; y < H; ++y) {
+      const float* row = depth + y * static_cast<std::size_t>(w);
+      std::uint64_t* out = bits.get() + y * words_;
+      for (std::size_t k = 0; k < words_; ++k) {
+        const int x0 = static_cast<int>(k * 64);
+        const int x1 = std::min(w, x0 + 64);
+        std::uint64_t word = 0;
+        int x = x0;
+#if defined(__SSE2__)
+        const __m128 zero = _mm_setzero_ps();
+        for (; x + 4 <= x1; x += 4) {
+          const auto m =
+              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(row + x), zero)));
+          word |= static_cast<std::uint64_t>(m) << (x - x0);
+        }
+#endif
+        for (; x < x1; ++x) word |= static_cast<std::uint64_t>(row[x] > 0.0f) << (x - x0);
+        out[k] = word;
+      }
+    }
+    // Per row and word, four ORs side by side: rows y .. y+r (dy >= 0), y+1 .. y+r, y-r .. y,
+    // y-r .. y-1.
+    q_ = std::make_unique_for_overwrite<std::uint64_t[]>(4 * H * words_);
+    for (int y = r; y + r < h; ++y) {
+      for (std::size_t k = 0; k < words_; ++k) {
+        std::uint64_t b = 0, a = 0;
+        for (int dy = 1; dy <= r; ++dy) {
+          b |= bits[static_cast<std::size_t>(y + dy) * words_ + k];
+          a |= bits[static_cast<std::size_t>(y - dy) * words_ + k];
+        }
+        const std::uint64_t c = bits[static_cast<std::size_t>(y) * words_ + k];
+        std::uint64_t* o = q_.get() + 4 * (static_cast<std::size_t>(y) * words_ + k);
+        o[0] = b | c;
+        o[1] = b;
+        o[2] = a | c;
+        o[3] = a;
+      }
+    }
+  }
+  /// False within r of the frame's border (the window would leave it).
+  [[nodiscard]] bool all(int x, int y) const {
+    if (x - r_ < 0 || y - r_ < 0 || x + r_ >= w_ || y + r_ >= h_) return false;
+    const std::size_t row = static_cast<std::size_t>(y) * words_;
+    return field(0, row, x + 1, r_) != 0 &&       // dx > 0, dy >= 0
+           field(1, row, x - r_, r_ + 1) != 0 &&  // dx <= 0, dy > 0
+           field(2, row, x - r_, r_) != 0 &&      // dx < 0, dy <= 0
+           field(3, row, x, r_ + 1) != 0;         // dx >= 0, dy < 0
+  }
+
+ private:
+  /// Bits [start, start + len) of OR j of a row (len <= 8; the spare word keeps word + 1 in the
+  /// row).
+  [[nodiscard]] std::uint64_t field(int j, std::size_t row, int start, int len) const {
+    const auto s = static_cast<std::size_t>(start);
+    const std::size_t word = row + s / 64, off = s % 64;
+    const std::uint64_t* q = q_.get() + static_cast<std::size_t>(j);
+    std::uint64_t m = q[4 * word] >> off;
+    if (off != 0) m |= q[4 * (word + 1)] << (64 - off);
+    return m & ((std::uint64_t{1} << len) - 1u);
+  }
+  int w_, h_, r_;
+  std::size_t words_;
+  std::unique_ptr<std::uint64_t[]> q_;
+};
+
+/// The measured depths' range, sum and count over the (2r+1)^2 window around (x, y), which lies
+/// inside the frame.
+void window_stats(const float* depth, int w, int x, int y, int r, float& lo, float& hi, double& sum,
+                  int& count) {
+  lo = std::numeric_limits<float>::max();
+  hi = 0.0f;
+  sum = 0.0;
+  count = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    const float* p =
+        depth + static_cast<std::size_t>(y + dy) * static_cast<std::size_t>(w) + (x - r);
+    for (int k = 0; k <= 2 * r; ++k) {
+      const float z = p[k];
+      if (!(z > 0.0f)) continue;
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+      sum += static_cast<double>(z);
+      ++count;
+    }
+  }
+}
+
 UNSTACK_VECTOR_CLONES void fixed_depths(const float* depth, std::size_t n, std::uint32_t* out) {
   for (std::size_t i = 0; i < n; ++i) out[i] = fixed_depth(depth[i]);
 }
@@ -657,7 +759,12 @@ DepthFilter parse_depth_filter(const std::string& name) {
 }
 
 DepthStage::DepthStage(const Calibration& calibration, DepthStageConfig config)
-    : calib_(calibration), config_(config) {}
+    : calib_(calibration), config_(config) {
+  if (config_.speckle_radius < 0 || config_.speckle_radius > 7) {
+    throw ConfigError("DepthStageConfig", "speckle_radius",
+                      "must be 0 (off) to 7, not " + std::to_string(config_.speckle_radius));
+  }
+}
 
 DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
                               MaskImage* filled) const {
@@ -761,6 +868,8 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   float* const res = result.data();
   std::uint8_t* const fm = fill_mask.data();
   std::vector<std::uint32_t> fallback;
+  std::vector<std::uint32_t> local;  // holes for the speckle rule
+  const bool speckle = config_.speckle_radius > 0;
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * W;
     std::size_t scalar_until = o;  // the four pixels where the vector run stopped go one by one
@@ -786,6 +895,8 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
           if (wmax[i] - wmin[i] < sp_abs + sp_rel * est * est) {
             res[i] = est;
             fm[i] = 1;
+          } else if (speckle) {
+            local.push_back(static_cast<std::uint32_t>(i));
           }
         } else {
           fallback.push_back(static_cast<std::uint32_t>(i));
@@ -812,9 +923,34 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     } else {
       area = columns->at(x, y, sa, sm);
     }
-    if (!(sm >= static_cast<double>(min_support) * area)) continue;
-    const auto fill = static_cast<float>(sa / sm);
-    if (fill > 0.0f && wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
+    const auto fill = sm > 0.0 ? static_cast<float>(sa / sm) : 0.0f;
+    if (sm >= static_cast<double>(min_support) * area && fill > 0.0f &&
+        wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
+      res[i] = fill;
+      fm[i] = 1;
+    } else if (speckle) {
+      local.push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+  // Holes left in speckle (an IR-dark surface returns a scattered half of its pixels; a wider
+  // window holds another surface too): filled when every quadrant of the small speckle window
+  // holds a measured pixel and their depths span less than the spread limit. The value is the
+  // guided estimate when it lies within their range, else their mean. Only raw depths are read,
+  // so the order of the holes does not matter.
+  const int speckle_r = config_.speckle_radius;
+  std::optional<SpeckleQuadrants> quadrants;
+  if (!local.empty()) quadrants.emplace(d, w, h, speckle_r);
+  for (const std::uint32_t i : local) {
+    const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
+    float lo = 0, hi = 0;
+    double sum = 0;
+    int count = 0;
+    if (!quadrants->all(x, y)) continue;
+    window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);
+    const float wsum = gm[i];
+    const float est = wsum > 1e-6f ? ga[i] / wsum : 0.0f;
+    const float fill = (est >= lo && est <= hi) ? est : static_cast<float>(sum / count);
+    if (hi - lo < sp_abs + sp_rel * fill * fill) {
       res[i] = fill;
       fm[i] = 1;
     }

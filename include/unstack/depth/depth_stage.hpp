@@ -58,6 +58,11 @@ struct DepthStageConfig {
   /// Minimum share of filter weight on valid pixels to fill: above one half, so a hole is filled
   /// only when surrounded, never by extrapolating past the edge of the valid data.
   double min_support = 0.55;
+  /// Holes neither rule fills (a wider window holds another surface, or too few measured
+  /// pixels) are filled when each quadrant of the (2 speckle_radius + 1)^2 window around them
+  /// holds a measured pixel and those depths pass the spread test: the scattered dropouts of an
+  /// IR-dark surface. 0 disables; at most 7 (the constructor throws ConfigError otherwise).
+  int speckle_radius = 2;
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
   double smooth_sigmas = 3.0;

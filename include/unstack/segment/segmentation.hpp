@@ -91,7 +91,7 @@ struct SegmenterConfig {
   /// that jumps in depth for part of its length, without a convex fold, is where one object is
   /// seen beside or in front of another (docs/SEGMENTATION.md, same section).
   double occlusion_contact = 0.95;
-  double convex_clear = 0.2;
+  double convex_clear = 0.16;  ///< 0.2 until session 12 (docs/SEGMENTATION.md, "Speckle holes")
   /// A colour edge (two objects, like a concave fold) is not looked for across a clear convex
   /// fold that is depth-continuous along at least occlusion_contact of it (both convexity
   /// measures above convex_clear): that is an edge of one object whose faces differ in colour.

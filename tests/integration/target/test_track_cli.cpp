@@ -1,6 +1,7 @@
 // `unstack track SOURCE --target T --out FILE.jsonl`: states per frame, exit codes, messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +18,21 @@ std::vector<nlohmann::json> read_lines(const std::filesystem::path& p) {
   std::ifstream in(p);
   for (std::string line; std::getline(in, line);) v.push_back(nlohmann::json::parse(line));
   return v;
+}
+
+/// IoU of two [x0, y0, x1, y1] boxes (inclusive pixel bounds).
+double bbox_iou(const nlohmann::json& a, const nlohmann::json& b) {
+  const int ix =
+      std::min(a[2].get<int>(), b[2].get<int>()) - std::max(a[0].get<int>(), b[0].get<int>()) + 1;
+  const int iy =
+      std::min(a[3].get<int>(), b[3].get<int>()) - std::max(a[1].get<int>(), b[1].get<int>()) + 1;
+  if (ix <= 0 || iy <= 0) return 0.0;
+  const auto area = [](const nlohmann::json& r) {
+    return static_cast<double>(r[2].get<int>() - r[0].get<int>() + 1) *
+           (r[3].get<int>() - r[1].get<int>() + 1);
+  };
+  const double inter = static_cast<double>(ix) * iy;
+  return inter / (area(a) + area(b) - inter);
 }
 
 // synth:3:sequence removes box 9 at frame 7 (n/4 of 30 frames; docs/SYNTH.md). Its committed
@@ -37,7 +53,11 @@ TEST(TrackCli, FollowsATemplateTargetUntilItIsRemoved) {
   for (int i = 1; i <= 6; ++i) {
     EXPECT_EQ(lines[static_cast<std::size_t>(i)]["status"], "tracked") << i;
     EXPECT_EQ(lines[static_cast<std::size_t>(i)]["sift"], false) << i;
-    EXPECT_EQ(lines[static_cast<std::size_t>(i)]["regions"].size(), 1u) << i;
+    // The box's region (a 245-pixel piece of its foot is a region of its own in frame 6, and
+    // the tracker rightly takes it too), where it was found: the box does not move before it
+    // is removed.
+    EXPECT_FALSE(lines[static_cast<std::size_t>(i)]["regions"].empty()) << i;
+    EXPECT_GE(bbox_iou(lines[static_cast<std::size_t>(i)]["bbox"], lines[0]["bbox"]), 0.9) << i;
   }
   for (int i = 7; i < 12; ++i) {
     const auto& l = lines[static_cast<std::size_t>(i)];

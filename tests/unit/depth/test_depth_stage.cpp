@@ -11,6 +11,7 @@
 #include <random>
 
 #include "test_support.hpp"
+#include "unstack/core/error.hpp"
 #include "unstack/depth/depth_stage.hpp"
 #include "unstack/io/recordings.hpp"
 
@@ -143,6 +144,7 @@ TEST(DepthStage, HolesBeyondTheGuidedWindowTakeTheBoxMeanOfTheFillWindow) {
     for (const DepthFilter f : {DepthFilter::kDomainTransform, DepthFilter::kBox}) {
       DepthStageConfig c;
       c.filter = f;
+      c.speckle_radius = 0;  // the speckle rule (next test) would fill some holes left here
       const DepthStage stage(Calibration::registered(vga(), "test"), c);
       const DepthImage out = stage.filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
       for (int y = 0; y < h; ++y) {
@@ -174,6 +176,115 @@ TEST(DepthStage, HolesBeyondTheGuidedWindowTakeTheBoxMeanOfTheFillWindow) {
     EXPECT_GT(filled_holes, holes / 2) << k.name;
     EXPECT_LT(filled_holes, holes) << k.name;
   }
+}
+
+/// The speckle rule as DepthStageConfig documents it, for a hole neither other rule fills: over
+/// the (2 speckle_radius + 1)^2 window (inside the image), every quadrant around the hole holds a
+/// valid depth and the valid depths span less than spread_abs + spread_rel z^2; the fill is their
+/// mean (the box filter's estimate over the same window, when the box filter runs with radius
+/// speckle_radius). Else no depth.
+float reference_speckle_fill(const std::vector<float>& d, int w, int h, int x, int y,
+                             const DepthStageConfig& c) {
+  const int r = c.speckle_radius;
+  if (x - r < 0 || y - r < 0 || x + r >= w || y + r >= h) return 0.0f;
+  bool quadrant[4] = {false, false, false, false};
+  double sum = 0;
+  int count = 0;
+  float hi = 0.0f, lo = std::numeric_limits<float>::infinity();
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const float z = d[static_cast<std::size_t>((y + dy) * w + x + dx)];
+      if (!(z > 0.0f)) continue;
+      if (dx > 0 && dy >= 0) quadrant[0] = true;
+      if (dx <= 0 && dy > 0) quadrant[1] = true;
+      if (dx < 0 && dy <= 0) quadrant[2] = true;
+      if (dx >= 0 && dy < 0) quadrant[3] = true;
+      sum += z;
+      ++count;
+      hi = std::max(hi, z);
+      lo = std::min(lo, z);
+    }
+  }
+  if (!(quadrant[0] && quadrant[1] && quadrant[2] && quadrant[3])) return 0.0f;
+  const auto fill = static_cast<float>(sum / count);
+  const bool flat =
+      hi - lo < static_cast<float>(c.spread_abs) + static_cast<float>(c.spread_rel) * fill * fill;
+  return flat ? fill : 0.0f;
+}
+
+// The scattered dropouts of an IR-dark surface: 60 % of a sloped plane's pixels lost at random,
+// with a 10 cm step and an unmeasured band along the left border. Near the step the wide fill
+// window holds both sides, so the fallback leaves many holes the speckle rule fills; every hole
+// is compared with the rules computed here pixel by pixel (box filter, radius = speckle_radius,
+// so that the guided estimate is the window's mean). Holes in the band (the far side of the edge
+// of the measured data) stay empty; with speckle_radius 0 the rule fills nothing.
+TEST(DepthStage, SpeckleHolesTakeTheMeanOfTheirWindowWhenEveryQuadrantHoldsDepth) {
+  constexpr int w = 640, h = 480, band = 40;
+  std::vector<float> depth(static_cast<std::size_t>(w * h));
+  std::mt19937 rng(11);
+  std::bernoulli_distribution lost(0.6);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float z = 1.0f + 0.0005f * static_cast<float>(x) + 0.0003f * static_cast<float>(y) +
+                      (x >= 400 ? 0.1f : 0.0f);
+      depth[static_cast<std::size_t>(y * w + x)] = (x < band || lost(rng)) ? 0.0f : z;
+    }
+  }
+  const std::vector<Rgb8> rgb(static_cast<std::size_t>(w * h), Rgb8{128, 128, 128});
+  DepthStageConfig c;
+  c.filter = DepthFilter::kBox;
+  c.radius = c.speckle_radius;
+  const DepthStage stage(Calibration::registered(vga(), "test"), c);
+  const DepthImage out = stage.filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
+  DepthStageConfig off = c;
+  off.speckle_radius = 0;
+  const DepthImage out_off = DepthStage(Calibration::registered(vga(), "test"), off)
+                                 .filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
+  std::size_t by_speckle = 0, left = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (depth[static_cast<std::size_t>(y * w + x)] > 0.0f) continue;
+      if (x < band) {
+        ASSERT_EQ(out.at(x, y), 0.0f) << "hole in the unmeasured band at " << x << "," << y;
+        continue;
+      }
+      // Holes the box filter's own window supports are filled by it first: not compared.
+      int valid = 0, area = 0;
+      for (int yy = std::max(0, y - c.radius); yy < std::min(h, y + c.radius + 1); ++yy) {
+        for (int xx = std::max(0, x - c.radius); xx < std::min(w, x + c.radius + 1); ++xx) {
+          ++area;
+          valid += depth[static_cast<std::size_t>(yy * w + xx)] > 0.0f ? 1 : 0;
+        }
+      }
+      if (static_cast<float>(valid) / static_cast<float>(area) >=
+          static_cast<float>(c.min_support)) {
+        continue;
+      }
+      const float fallback = reference_fallback_fill(depth, w, h, x, y, c);
+      if (fallback > 0.0f) {
+        ASSERT_NEAR(out.at(x, y), fallback, 1e-6f) << "fallback hole at " << x << "," << y;
+        continue;
+      }
+      const float want = reference_speckle_fill(depth, w, h, x, y, c);
+      // The box estimate is the mean in the filter's fixed point (0.1 mm).
+      ASSERT_NEAR(out.at(x, y), want, 1e-4f) << "speckle hole at " << x << "," << y;
+      ASSERT_EQ(out_off.at(x, y), 0.0f) << "filled without the speckle rule at " << x << "," << y;
+      (want > 0.0f ? by_speckle : left) += 1;
+    }
+  }
+  // Both outcomes occur: filled on either side of the step, left empty on it.
+  EXPECT_GT(by_speckle, 1000u);
+  EXPECT_GT(left, 100u);
+}
+
+TEST(DepthStage, SpeckleRadiusOutOfRangeIsAConfigError) {
+  DepthStageConfig c;
+  c.speckle_radius = 8;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_radius = -1;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_radius = 7;
+  EXPECT_NO_THROW(DepthStage(Calibration::registered(vga(), "test"), c));
 }
 
 // A tilted plane: normals within 1 degree of the true one, gravity opposite to it.
