@@ -75,6 +75,20 @@ TEST(DepthStage, FillsAHoleInsideOneSurface) {
   EXPECT_EQ(filled.at(50, 50), 0);
 }
 
+/// Whether the box filter's own window (radius, clipped to the image) holds at least min_support
+/// valid pixels around (x, y): such a hole takes the box estimate before any other rule.
+bool box_supports(const std::vector<float>& d, int w, int h, int x, int y,
+                  const DepthStageConfig& c) {
+  int valid = 0, area = 0;
+  for (int yy = std::max(0, y - c.radius); yy < std::min(h, y + c.radius + 1); ++yy) {
+    for (int xx = std::max(0, x - c.radius); xx < std::min(w, x + c.radius + 1); ++xx) {
+      ++area;
+      valid += d[static_cast<std::size_t>(yy * w + xx)] > 0.0f ? 1 : 0;
+    }
+  }
+  return static_cast<float>(valid) / static_cast<float>(area) >= static_cast<float>(c.min_support);
+}
+
 /// The fill of the holes the guided window cannot reach, as DepthStageConfig documents it: the
 /// mean of the valid depths over the (2 fill_radius + 1)^2 window clipped to the image, in the
 /// filter's fixed point (0.1 mm), where they are at least min_support of the window and span
@@ -150,20 +164,8 @@ TEST(DepthStage, HolesBeyondTheGuidedWindowTakeTheBoxMeanOfTheFillWindow) {
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
           if (depth[static_cast<std::size_t>(y * w + x)] > 0.0f) continue;
-          if (f == DepthFilter::kBox) {
-            // The box filter's own window (radius) first: holes it supports are not compared.
-            int valid = 0, area = 0;
-            for (int yy = std::max(0, y - c.radius); yy < std::min(h, y + c.radius + 1); ++yy) {
-              for (int xx = std::max(0, x - c.radius); xx < std::min(w, x + c.radius + 1); ++xx) {
-                ++area;
-                valid += depth[static_cast<std::size_t>(yy * w + xx)] > 0.0f ? 1 : 0;
-              }
-            }
-            if (static_cast<float>(valid) / static_cast<float>(area) >=
-                static_cast<float>(c.min_support)) {
-              continue;
-            }
-          }
+          // The box filter's own window (radius) first: holes it supports are not compared.
+          if (f == DepthFilter::kBox && box_supports(depth, w, h, x, y, c)) continue;
           const float want = reference_fallback_fill(depth, w, h, x, y, c);
           ++holes;
           filled_holes += want > 0.0f ? 1 : 0;
@@ -249,17 +251,7 @@ TEST(DepthStage, SpeckleHolesTakeTheMeanOfTheirWindowWhenEveryQuadrantHoldsDepth
         continue;
       }
       // Holes the box filter's own window supports are filled by it first: not compared.
-      int valid = 0, area = 0;
-      for (int yy = std::max(0, y - c.radius); yy < std::min(h, y + c.radius + 1); ++yy) {
-        for (int xx = std::max(0, x - c.radius); xx < std::min(w, x + c.radius + 1); ++xx) {
-          ++area;
-          valid += depth[static_cast<std::size_t>(yy * w + xx)] > 0.0f ? 1 : 0;
-        }
-      }
-      if (static_cast<float>(valid) / static_cast<float>(area) >=
-          static_cast<float>(c.min_support)) {
-        continue;
-      }
+      if (box_supports(depth, w, h, x, y, c)) continue;
       const float fallback = reference_fallback_fill(depth, w, h, x, y, c);
       if (fallback > 0.0f) {
         ASSERT_NEAR(out.at(x, y), fallback, 1e-6f) << "fallback hole at " << x << "," << y;
