@@ -5,7 +5,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
@@ -54,6 +53,7 @@ struct Scratch {
   std::vector<float> a, m, wy, wxb, ha, hm, mx, mn, vmax, vmin, rbuf;
   std::vector<std::uint32_t> ia, im, fd, ca, cm;
   std::vector<std::uint8_t> diff;
+  std::vector<std::uint64_t> valid_bits, quadrant_bits;  // SpeckleQuadrants
 };
 Scratch& scratch() {
   thread_local Scratch s;
@@ -535,14 +535,18 @@ int direct_box_sums(const float* depth, int w, int h, int x, int y, int r, doubl
 /// per row the OR over the rows each quadrant spans, make the test four bit-field reads.
 class SpeckleQuadrants {
  public:
-  SpeckleQuadrants(const float* depth, int w, int h, int r)
+  /// The bit sets live in the thread's scratch buffers (s), reused across frames.
+  SpeckleQuadrants(const float* depth, int w, int h, int r, Scratch& s)
       : w_(w), h_(h), r_(r), words_(static_cast<std::size_t>(w + 63) / 64 + 1) {
     const auto H = static_cast<std::size_t>(h);
     // Every word read later is written first (rows r .. h-r-1 only: all() is false elsewhere).
-    auto bits = std::make_unique_for_overwrite<std::uint64_t[]>(H * words_);
+    ensure(s.valid_bits, H * words_);
+    ensure(s.quadrant_bits, 4 * H * words_);
+    const std::uint64_t* const bits = s.valid_bits.data();
+    q_ = s.quadrant_bits.data();
     for (std::size_t y = 0; y < H; ++y) {
       const float* row = depth + y * static_cast<std::size_t>(w);
-      std::uint64_t* out = bits.get() + y * words_;
+      std::uint64_t* out = s.valid_bits.data() + y * words_;
       for (std::size_t k = 0; k < words_; ++k) {
         const int x0 = static_cast<int>(k * 64);
         const int x1 = std::min(w, x0 + 64);
@@ -562,7 +566,6 @@ class SpeckleQuadrants {
     }
     // Per row and word, four ORs side by side: rows y .. y+r (dy >= 0), y+1 .. y+r, y-r .. y,
     // y-r .. y-1.
-    q_ = std::make_unique_for_overwrite<std::uint64_t[]>(4 * H * words_);
     for (int y = r; y + r < h; ++y) {
       for (std::size_t k = 0; k < words_; ++k) {
         std::uint64_t b = 0, a = 0;
@@ -571,7 +574,7 @@ class SpeckleQuadrants {
           a |= bits[static_cast<std::size_t>(y - dy) * words_ + k];
         }
         const std::uint64_t c = bits[static_cast<std::size_t>(y) * words_ + k];
-        std::uint64_t* o = q_.get() + 4 * (static_cast<std::size_t>(y) * words_ + k);
+        std::uint64_t* o = q_ + 4 * (static_cast<std::size_t>(y) * words_ + k);
         o[0] = b | c;
         o[1] = b;
         o[2] = a | c;
@@ -595,14 +598,14 @@ class SpeckleQuadrants {
   [[nodiscard]] std::uint64_t field(int j, std::size_t row, int start, int len) const {
     const auto s = static_cast<std::size_t>(start);
     const std::size_t word = row + s / 64, off = s % 64;
-    const std::uint64_t* q = q_.get() + static_cast<std::size_t>(j);
+    const std::uint64_t* q = q_ + static_cast<std::size_t>(j);
     std::uint64_t m = q[4 * word] >> off;
     if (off != 0) m |= q[4 * (word + 1)] << (64 - off);
     return m & ((std::uint64_t{1} << len) - 1u);
   }
   int w_, h_, r_;
   std::size_t words_;
-  std::unique_ptr<std::uint64_t[]> q_;
+  std::uint64_t* q_ = nullptr;
 };
 
 /// The measured depths' range, sum and count over the (2r+1)^2 window around (x, y), which lies
@@ -939,7 +942,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   // so the order of the holes does not matter.
   const int speckle_r = config_.speckle_radius;
   std::optional<SpeckleQuadrants> quadrants;
-  if (!local.empty()) quadrants.emplace(d, w, h, speckle_r);
+  if (!local.empty()) quadrants.emplace(d, w, h, speckle_r, s);
   for (const std::uint32_t i : local) {
     const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
     float lo = 0, hi = 0;
