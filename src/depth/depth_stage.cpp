@@ -866,6 +866,11 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   const auto min_support = static_cast<float>(config_.min_support);
   const auto sp_abs = static_cast<float>(config_.spread_abs);
   const auto sp_rel = static_cast<float>(config_.spread_rel);
+  // The spread test of all three fill rules: the valid depths around a hole span less than
+  // spread_abs + spread_rel z^2 (a hole between two surfaces stays a hole).
+  const auto narrow = [sp_abs, sp_rel](float range, float z) {
+    return range < sp_abs + sp_rel * z * z;
+  };
   const float* const wmax = s.mx.data();
   const float* const wmin = s.mn.data();
   float* const res = result.data();
@@ -895,7 +900,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
         res[i] = (wsum > 1e-6f && std::abs(est - z) < lim) ? est : z;
       } else if (wmax[i] > 0.0f) {
         if (wsum >= min_support && est > 0.0f) {
-          if (wmax[i] - wmin[i] < sp_abs + sp_rel * est * est) {
+          if (narrow(wmax[i] - wmin[i], est)) {
             res[i] = est;
             fm[i] = 1;
           } else if (speckle) {
@@ -928,7 +933,7 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
     }
     const auto fill = sm > 0.0 ? static_cast<float>(sa / sm) : 0.0f;
     if (sm >= static_cast<double>(min_support) * area && fill > 0.0f &&
-        wmax[i] - wmin[i] < sp_abs + sp_rel * fill * fill) {
+        narrow(wmax[i] - wmin[i], fill)) {
       res[i] = fill;
       fm[i] = 1;
     } else if (speckle) {
@@ -945,15 +950,15 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   if (!local.empty()) quadrants.emplace(d, w, h, speckle_r, s);
   for (const std::uint32_t i : local) {
     const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
+    if (!quadrants->all(x, y)) continue;
     float lo = 0, hi = 0;
     double sum = 0;
     int count = 0;
-    if (!quadrants->all(x, y)) continue;
     window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);
     const float wsum = gm[i];
     const float est = wsum > 1e-6f ? ga[i] / wsum : 0.0f;
     const float fill = (est >= lo && est <= hi) ? est : static_cast<float>(sum / count);
-    if (hi - lo < sp_abs + sp_rel * fill * fill) {
+    if (narrow(hi - lo, fill)) {
       res[i] = fill;
       fm[i] = 1;
     }
