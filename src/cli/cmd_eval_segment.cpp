@@ -60,6 +60,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"occlusion_contact", &c.occlusion_contact},
                                       {"convex_clear", &c.convex_clear},
                                       {"planar_rms", &c.planar_rms},
+                                      {"fold_fit", &c.fold_fit},
                                       {"planar_min_width", &c.planar_min_width},
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},

@@ -937,6 +937,30 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   };
   std::vector<Candidate> merges;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> concave;
+  // Two planar patches that both fit the plane of their union are pieces of one face, not the
+  // two sides of a fold: a face cut into patches by noise (synth:55's box: 26-181 pixels,
+  // normals 11-29 degrees apart) reads as slightly concave there. The test: the larger of the two
+  // patches' RMS distances to the union's plane (from the sums: n'C n + (n.(m - m_union))^2
+  // for a patch of mean m and scatter C) below fold_fit x (planar_rms + 1.5 sigma_z). The
+  // larger of the two, not the union's RMS: that one is dominated by the larger patch, so a
+  // small patch off its plane would still fit.
+  auto one_plane = [&](const PatchStats& sa, const PatchStats& sb) {
+    if (c.fold_fit <= 0) return false;
+    const double na = static_cast<double>(sa.pixels), nb = static_cast<double>(sb.pixels);
+    const Eigen::Vector3d mu = (sa.sum_p + sb.sum_p) / (na + nb);
+    const Eigen::Matrix3d cu = (sa.sum_pp + sb.sum_pp) / (na + nb) - mu * mu.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cu);
+    const Eigen::Vector3d nu = es.eigenvectors().col(0);
+    auto mean_sq = [&](const PatchStats& st, double pixels) {
+      const Eigen::Vector3d m = st.sum_p / pixels;
+      const Eigen::Matrix3d cov = st.sum_pp / pixels - m * m.transpose();
+      const double off = nu.dot(m - mu);
+      return nu.dot(cov * nu) + off * off;
+    };
+    const double rms = std::sqrt(std::max(0.0, std::max(mean_sq(sa, na), mean_sq(sb, nb))));
+    const double z = std::min(sa.centroid().z(), sb.centroid().z());
+    return rms < c.fold_fit * (c.planar_rms + 1.5 * kinect_sigma_z(z));
+  };
   for (const auto& [key, e] : edges) {
     const auto a = static_cast<std::uint32_t>(key >> 32);
     const auto b = static_cast<std::uint32_t>(key & 0xffffffffu);
@@ -959,7 +983,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double an = across.norm();
     const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
     bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
-                      (face[a] || face[b]);
+                      (face[a] || face[b]) && !(planar[a] && planar[b] && one_plane(sa, sb));
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
     // box, a box on a wider box, a lower box beside a higher one): the step between them is the
     // boundary of two objects, like a concave fold.

@@ -79,6 +79,11 @@ struct SegmenterConfig {
   /// strips a fold breaks into (each row of the fold its own patch) are collinear, so fit any
   /// plane, and their mean normals turn either way; 0 disables.
   double planar_min_width = 3.0;
+  /// ... and two planar patches that both fit the plane of their union (the larger of their
+  /// RMS distances to it below fold_fit x (planar_rms + 1.5 sigma_z)) are pieces of one face,
+  /// not the sides of a fold: a face cut by noise patches reads as slightly concave there
+  /// (docs/SEGMENTATION.md, "Noise patches and false folds", session 13). 0 disables.
+  double fold_fit = 0.3;
   /// A group of strips only (no patch planar_min_width wide) that borders, depth-continuously,
   /// the dominant plane and exactly one object group (one with a patch that wide) joins it: the
   /// band along an object's foot, cut off from the object by a concave strip, is not an object
@@ -142,7 +147,9 @@ struct SegmenterConfig {
   int occluded_min_lines = 10;
   double occluded_angle_deg = 20.0;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
-  std::size_t min_patch_pixels = 30;    ///< smaller patches are attached to a neighbour patch
+  /// Smaller patches are attached to a neighbour patch (30 until session 13; 20 chosen with
+  /// fold_fit: docs/SEGMENTATION.md, "Noise patches and false folds").
+  std::size_t min_patch_pixels = 20;
   /// Incremental segmentation: the re-segmented window is the change's bounding box grown by
   /// incremental_margin pixels (pasted) plus incremental_context pixels (seen, not pasted);
   /// beyond incremental_max_share of the frame the whole frame is segmented again.

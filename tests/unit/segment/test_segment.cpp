@@ -311,7 +311,9 @@ TEST(Segmenter, JoinsOccludedObjectPartsInOsdLearn28And31) {
 // learn14 (a white box lying on its side, its front face green, behind an orange box): the fold
 // between its top and its front breaks into one-pixel strips, one per row, whose mean normals
 // make one pair of strips look concave; strips are not faces, so the box stays one region
-// (IoU >= 0.8, not over-segmented). With the width test off its front face is cut off.
+// (IoU >= 0.8, not over-segmented). With the width test off its front face is cut off, when the
+// fold-fit test (SegmenterConfig::fold_fit, session 13: both strips fit one plane) is off too:
+// that test alone also keeps this box whole.
 TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn14.pcd");
   const ObjectScore whole = osd_object_score("learn14.pcd", 3, {});
@@ -320,6 +322,7 @@ TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
   EXPECT_FALSE(whole.under);
   SegmenterConfig off;
   off.planar_min_width = 0.0;
+  off.fold_fit = 0.0;
   const ObjectScore cut = osd_object_score("learn14.pcd", 3, off);
   EXPECT_TRUE(cut.over);
   EXPECT_LT(cut.best_iou, 0.8);
@@ -329,7 +332,8 @@ TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
 // and the table breaks into strips, and the lower ones, bent towards the table, meet the box's
 // front at a concave link; joined to the one object they border, they are no object of their
 // own: as many object regions as objects, each with IoU >= 0.9. With the join off the band is a
-// third object region.
+// third object region, when the fold-fit test (session 13) is off too: it clears that concave
+// link as well.
 TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn6.pcd");
   auto rec = open_pcd(testing::real_data("osd-learn/learn6.pcd"));
@@ -347,6 +351,7 @@ TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
   EXPECT_EQ(objects({}), 2u);
   SegmenterConfig off;
   off.join_strip_groups = false;
+  off.fold_fit = 0.0;
   EXPECT_EQ(objects(off), 3u);
 }
 
