@@ -332,8 +332,8 @@ TEST(Segmenter, AFoldBrokenIntoStripsDoesNotSplitABoxInOsdLearn14) {
 // and the table breaks into strips, and the lower ones, bent towards the table, meet the box's
 // front at a concave link; joined to the one object they border, they are no object of their
 // own: as many object regions as objects, each with IoU >= 0.9. With the join off the band is a
-// third object region, when the fold-fit test (session 13) is off too: it clears that concave
-// link as well.
+// third object region, when the fold-fit test (session 13) is off too: with it on, the band
+// joins the box even without the strip join.
 TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn6.pcd");
   auto rec = open_pcd(testing::real_data("osd-learn/learn6.pcd"));

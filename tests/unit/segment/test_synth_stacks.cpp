@@ -8,6 +8,7 @@
 
 #include <array>
 #include <map>
+#include <utility>
 
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/synth/ground_truth.hpp"
@@ -46,6 +47,15 @@ bool has_link(const synth::Scene& scene, int supported, int supporter, synth::Su
     if (l.supported == supported && l.supporter == supporter && l.type == type) return true;
   }
   return false;
+}
+
+/// Frame 0 of `rec` segmented with `config`: the best regions of ground-truth objects a and b.
+std::pair<Best, Best> best_of_two(const synth::SynthRecording& rec, const SegmenterConfig& config,
+                                  std::uint16_t a, std::uint16_t b) {
+  const Segmenter seg(rec.info().calibration, config);
+  const Segmentation s = seg.segment(rec.frame(0));
+  const LabelImage gt = rec.render(0).labels;
+  return {best_region(s.labels, gt, a), best_region(s.labels, gt, b)};
 }
 
 struct Pair {
@@ -186,58 +196,40 @@ TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   ASSERT_EQ(scene.object(8).kind, synth::ObjectKind::kBox);
   ASSERT_EQ(scene.object(9).kind, synth::ObjectKind::kBox);
   ASSERT_TRUE(has_link(scene, 9, 8, synth::SupportType::kBelow));
-  const LabelImage gt = rec.render(0).labels;
+  const auto [lower, upper] = best_of_two(rec, {}, 8, 9);
+  std::printf("synth:60 boxes 8 / 9: best IoU %.3f / %.3f, regions %u / %u\n", lower.iou, upper.iou,
+              lower.region, upper.region);
+  EXPECT_GE(lower.iou, 0.85);
+  EXPECT_GE(upper.iou, 0.85);
+  EXPECT_NE(lower.region, upper.region);
   SegmenterConfig before;
   before.min_patch_pixels = 30;
-  const std::array<SegmenterConfig, 2> configs{SegmenterConfig{}, before};
-  for (std::size_t c = 0; c < configs.size(); ++c) {
-    const Segmenter seg(rec.info().calibration, configs[c]);
-    const Segmentation s = seg.segment(rec.frame(0));
-    const Best lower = best_region(s.labels, gt, 8);
-    const Best upper = best_region(s.labels, gt, 9);
-    std::printf(
-        "synth:60 boxes 8 / 9, min_patch_pixels %zu: best IoU %.3f / %.3f, regions %u / %u\n",
-        configs[c].min_patch_pixels, lower.iou, upper.iou, lower.region, upper.region);
-    if (c == 0) {
-      EXPECT_GE(lower.iou, 0.85);
-      EXPECT_GE(upper.iou, 0.85);
-      EXPECT_NE(lower.region, upper.region);
-    } else {
-      EXPECT_EQ(lower.region, upper.region) << "one region with the former threshold";
-    }
-  }
+  const auto [lower30, upper30] = best_of_two(rec, before, 8, 9);
+  std::printf("synth:60 boxes 8 / 9, min_patch_pixels 30: best IoU %.3f / %.3f, regions %u / %u\n",
+              lower30.iou, upper30.iou, lower30.region, upper30.region);
+  EXPECT_EQ(lower30.region, upper30.region) << "one region with the former threshold";
 }
 
 // A box split by false folds (synth:55, train split, box 11 standing on box 10, a book leaning
 // on it): patches of its faces (26-181 pixels, normals 11-29 degrees apart) read as slightly
 // concave folds against each other, so the box was split (best IoU 0.36, over-segmented). Both
 // sides of such a "fold" fit the plane of their union, and the fold test no longer counts them
-// (SegmenterConfig::fold_fit, session 13); with it off the box is split again (0.35).
+// (SegmenterConfig::fold_fit, session 13); with it off the box is split again (0.32).
 TEST(SegmenterSynth, NoisePatchesOnAFaceAreNotFolds) {
   const synth::SynthRecording rec(synth::SynthSpec{55, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
   ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
   ASSERT_TRUE(has_link(scene, 11, 10, synth::SupportType::kBelow));
-  const LabelImage gt = rec.render(0).labels;
+  const auto [box, below] = best_of_two(rec, {}, 11, 10);
+  std::printf("synth:55 box 11: best IoU %.3f (region %u; box 10 below: %.3f, region %u)\n",
+              box.iou, box.region, below.iou, below.region);
+  EXPECT_GE(box.iou, 0.8);
+  EXPECT_NE(box.region, below.region);
   SegmenterConfig off;
   off.fold_fit = 0.0;
-  const std::array<SegmenterConfig, 2> configs{SegmenterConfig{}, off};
-  for (std::size_t c = 0; c < configs.size(); ++c) {
-    const Segmenter seg(rec.info().calibration, configs[c]);
-    const Segmentation s = seg.segment(rec.frame(0));
-    const Best box = best_region(s.labels, gt, 11);
-    const Best below = best_region(s.labels, gt, 10);
-    std::printf(
-        "synth:55 box 11, fold_fit %.1f: best IoU %.3f (region %u; box 10 below: %.3f, region "
-        "%u)\n",
-        configs[c].fold_fit, box.iou, box.region, below.iou, below.region);
-    if (c == 0) {
-      EXPECT_GE(box.iou, 0.8);
-      EXPECT_NE(box.region, below.region);
-    } else {
-      EXPECT_LT(box.iou, 0.5) << "split without the rule";
-    }
-  }
+  const Best split = best_of_two(rec, off, 11, 10).first;
+  std::printf("synth:55 box 11, fold_fit 0: best IoU %.3f (region %u)\n", split.iou, split.region);
+  EXPECT_LT(split.iou, 0.5) << "split without the rule";
 }
 
 }  // namespace
