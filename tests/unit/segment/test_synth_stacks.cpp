@@ -6,7 +6,6 @@
 // IoU 0.19 / 0.12 for the plates, 0.44 / 0.54 for the boxes).
 #include <gtest/gtest.h>
 
-#include <array>
 #include <map>
 #include <utility>
 
@@ -74,11 +73,8 @@ TEST(SegmenterSynth, StackedAndTouchingObjectsAreSeparateRegions) {
       rests |= l.supported == p.upper && l.supporter == p.lower && l.type == synth::SupportType::kBelow;
     }
     ASSERT_EQ(rests, p.stacked) << "synth:" << p.seed;
-    const Segmenter seg(rec.info().calibration);
-    const Segmentation s = seg.segment(rec.frame(0));
-    const LabelImage gt = rec.render(0).labels;
-    const Best a = best_region(s.labels, gt, static_cast<std::uint16_t>(p.lower));
-    const Best b = best_region(s.labels, gt, static_cast<std::uint16_t>(p.upper));
+    const auto [a, b] = best_of_two(rec, {}, static_cast<std::uint16_t>(p.lower),
+                                    static_cast<std::uint16_t>(p.upper));
     std::printf("synth:%llu objects %d / %d: best IoU %.3f / %.3f, regions %u / %u\n",
                 static_cast<unsigned long long>(p.seed), p.lower, p.upper, a.iou, b.iou, a.region,
                 b.region);
@@ -130,11 +126,7 @@ TEST(SegmenterSynth, BookLeaningOnABoxIsSeparatedByColour) {
   ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
   ASSERT_EQ(scene.object(12).kind, synth::ObjectKind::kBook);
   ASSERT_TRUE(has_link(scene, 12, 11, synth::SupportType::kSide));
-  const Segmenter seg(rec.info().calibration);
-  const Segmentation s = seg.segment(rec.frame(0));
-  const LabelImage gt = rec.render(0).labels;
-  const Best box = best_region(s.labels, gt, 11);
-  const Best book = best_region(s.labels, gt, 12);
+  const auto [box, book] = best_of_two(rec, {}, 11, 12);
   std::printf("synth:19:sequence frame 0 box / book: best IoU %.3f / %.3f, regions %u / %u\n",
               box.iou, book.iou, box.region, book.region);
   EXPECT_GE(box.iou, 0.8);
@@ -153,36 +145,22 @@ TEST(SegmenterSynth, BookLeaningOnABoxIsSeparatedByColour) {
 // partial-contact rule says; a known loss (docs/SEGMENTATION.md, "Noise patches and false
 // folds").
 TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
-  struct Case {
-    std::uint64_t seed;
-    int a, b;
-  };
-  for (const Case& k : {Case{90, 13, 14}}) {
-    const synth::SynthRecording rec(synth::SynthSpec{k.seed, synth::SceneKind::kMixed, 1});
-    const auto links = rec.sequence().at(0).active_links();
-    ASSERT_EQ(synth::support_class(links, k.a, k.b), synth::SupportType::kNone) << "synth:" << k.seed;
-    ASSERT_EQ(synth::support_class(links, k.b, k.a), synth::SupportType::kNone) << "synth:" << k.seed;
-    const LabelImage gt = rec.render(0).labels;
-    SegmenterConfig off;
-    off.occlusion_contact = 0.0;
-    const std::array<SegmenterConfig, 2> configs{SegmenterConfig{}, off};
-    for (std::size_t c = 0; c < configs.size(); ++c) {
-      const Segmenter seg(rec.info().calibration, configs[c]);
-      const Segmentation s = seg.segment(rec.frame(0));
-      const Best a = best_region(s.labels, gt, static_cast<std::uint16_t>(k.a));
-      const Best b = best_region(s.labels, gt, static_cast<std::uint16_t>(k.b));
-      std::printf("synth:%llu objects %d / %d, rule %s: best IoU %.3f / %.3f, regions %u / %u\n",
-                  static_cast<unsigned long long>(k.seed), k.a, k.b, c == 0 ? "on" : "off", a.iou,
-                  b.iou, a.region, b.region);
-      if (c == 0) {
-        EXPECT_GE(a.iou, 0.8) << "synth:" << k.seed << " object " << k.a;
-        EXPECT_GE(b.iou, 0.8) << "synth:" << k.seed << " object " << k.b;
-        EXPECT_NE(a.region, b.region) << "synth:" << k.seed;
-      } else {
-        EXPECT_EQ(a.region, b.region) << "synth:" << k.seed << ": one region without the rule";
-      }
-    }
-  }
+  const synth::SynthRecording rec(synth::SynthSpec{90, synth::SceneKind::kMixed, 1});
+  const auto links = rec.sequence().at(0).active_links();
+  ASSERT_EQ(synth::support_class(links, 13, 14), synth::SupportType::kNone);
+  ASSERT_EQ(synth::support_class(links, 14, 13), synth::SupportType::kNone);
+  const auto [a, b] = best_of_two(rec, {}, 13, 14);
+  std::printf("synth:90 objects 13 / 14, rule on: best IoU %.3f / %.3f, regions %u / %u\n", a.iou,
+              b.iou, a.region, b.region);
+  EXPECT_GE(a.iou, 0.8) << "object 13";
+  EXPECT_GE(b.iou, 0.8) << "object 14";
+  EXPECT_NE(a.region, b.region);
+  SegmenterConfig off;
+  off.occlusion_contact = 0.0;
+  const auto [a_off, b_off] = best_of_two(rec, off, 13, 14);
+  std::printf("synth:90 objects 13 / 14, rule off: best IoU %.3f / %.3f, regions %u / %u\n",
+              a_off.iou, b_off.iou, a_off.region, b_off.region);
+  EXPECT_EQ(a_off.region, b_off.region) << "one region without the rule";
 }
 
 // A box standing on a flat box, both printed red and pink (synth:60, train split, about 1 m
