@@ -69,6 +69,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"interior_concavity", &c.interior_concavity},
                                       {"interior_margin", &c.interior_margin},
                                       {"interior_inside", &c.interior_inside},
+                                      {"interior_near_quantile", &c.interior_near_quantile},
+                                      {"interior_width_slack", &c.interior_width_slack},
                                       {"occluded_max_gap", &c.occluded_max_gap},
                                       {"occluded_angle_deg", &c.occluded_angle_deg},
                                       {"sigma_colour", &c.depth.sigma_colour},
@@ -85,6 +87,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.colour_spares_convex_folds = v != 0.0;
   } else if (k == "join_strip_groups") {
     c.join_strip_groups = v != 0.0;
+  } else if (k == "interior_pieces") {
+    c.interior_pieces = v != 0.0;
   } else if (k == "occluded_max_pixels") {
     c.occluded_max_pixels = static_cast<int>(v);
   } else if (k == "occluded_min_lines") {

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <unordered_map>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -1233,16 +1234,26 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const std::size_t L = outs.size() + 1;
     constexpr std::size_t kDense = 1024;
     const bool dense = L <= kDense;
-    std::vector<std::uint32_t> border_d(dense ? L * L : 0), behind_d(dense ? L * L : 0);
-    std::unordered_map<std::uint32_t, std::size_t> border_m, behind_m;
-    auto add = [&](std::uint16_t a, std::uint16_t b, bool is_behind) {
+    // Also the pairs where the two touch (both valid and depth-continuous), for interiors in
+    // pieces.
+    std::vector<std::uint32_t> border_d(dense ? L * L : 0), behind_d(dense ? L * L : 0),
+        touch_d(dense ? L * L : 0);
+    std::unordered_map<std::uint32_t, std::size_t> border_m, behind_m, touch_m;
+    auto add = [&](std::uint16_t a, std::uint16_t b, bool is_behind, bool is_touch) {
       if (dense) {
         ++border_d[a * L + b];
         if (is_behind) ++behind_d[a * L + b];
+        if (is_touch) ++touch_d[a * L + b];
       } else {
         ++border_m[(std::uint32_t{a} << 16) | b];
         if (is_behind) ++behind_m[(std::uint32_t{a} << 16) | b];
+        if (is_touch) ++touch_m[(std::uint32_t{a} << 16) | b];
       }
+    };
+    auto touch_of = [&](std::uint16_t a, std::uint16_t b) -> std::size_t {
+      if (dense) return touch_d[a * L + b];
+      const auto it = touch_m.find((std::uint32_t{a} << 16) | b);
+      return it == touch_m.end() ? 0 : it->second;
     };
     auto border_of = [&](std::uint16_t a, std::uint16_t b) -> std::size_t {
       if (dense) return border_d[a * L + b];
@@ -1295,13 +1306,14 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
           if (a == b) return;
           const bool both = a && b && P[i].valid() && P[j].valid();
           const bool jump = both && !depth_ok(P[i], P[j]);
+          const bool touch = both && !jump;
           if (a) {
             ++total[a];
-            add(a, b, jump && P[i].z > P[j].z);
+            add(a, b, jump && P[i].z > P[j].z, touch);
           }
           if (b) {
             ++total[b];
-            add(b, a, jump && P[j].z > P[i].z);
+            add(b, a, jump && P[j].z > P[i].z, touch);
           }
         };
         if (x + 1 < w) count(i + 1);
@@ -1344,6 +1356,40 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
       return v[k];
     };
+    // Concave seen from the camera (the surface recedes at its middle: normals lean towards the
+    // centroid), as the inside of a container is; a face or a convex object is not. Mean of
+    // (p - centroid) . n / |p - centroid| over the pixels of label q (and those merged into it)
+    // within the box x0..x1, y0..y1; centroid `cen`.
+    auto concavity_of = [&](std::uint16_t q, const Eigen::Vector3f& cen, int x0, int x1, int y0,
+                            int y1) {
+      double sdot = 0, sdist = 0;
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) {
+          const std::size_t i = at(x, y);
+          if (label_map[labels[i]] != q || !P[i].valid() || !has_normal(i)) continue;
+          const Eigen::Vector3f dp = Eigen::Vector3f(P[i].x, P[i].y, P[i].z) - cen;
+          sdot += dp.dot(Eigen::Vector3f(N[i].x, N[i].y, N[i].z));
+          sdist += dp.norm();
+        }
+      }
+      return sdist > 0 ? sdot / sdist : 0.0;
+    };
+    // The same for one label alone (its own box and centroid).
+    auto concavity_alone = [&](std::uint16_t q) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      std::size_t k = 0;
+      for (int y = by0[q]; y <= by1[q]; ++y) {
+        for (int x = bx0[q]; x <= bx1[q]; ++x) {
+          const std::size_t i = at(x, y);
+          if (label_map[labels[i]] != q || !P[i].valid()) continue;
+          sum += Eigen::Vector3d(P[i].x, P[i].y, P[i].z);
+          ++k;
+        }
+      }
+      if (k == 0) return 0.0;
+      return concavity_of(q, (sum / static_cast<double>(k)).cast<float>(), bx0[q], bx1[q], by0[q],
+                          by1[q]);
+    };
     auto inside_container = [&](std::uint16_t inner, std::uint16_t outer) {
       std::vector<float> ih, iu, iv, oh, ou, ov;
       Eigen::Vector3d isum = Eigen::Vector3d::Zero();
@@ -1378,18 +1424,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         }
       });
       if (ih.size() < c.min_region_pixels || oh.size() < c.min_region_pixels) return false;
-      // Concave seen from the camera (the surface recedes at its middle: normals lean towards
-      // the centroid), as the inside of a container is; a face or a convex object is not.
       const Eigen::Vector3f icen = (isum / static_cast<double>(ih.size())).cast<float>();
-      double sdot = 0, sdist = 0;
-      scan([&](std::size_t i) {
-        if (label_map[labels[i]] != inner || !P[i].valid() || !has_normal(i)) return;
-        const Eigen::Vector3f dp = Eigen::Vector3f(P[i].x, P[i].y, P[i].z) - icen;
-        sdot += dp.dot(Eigen::Vector3f(N[i].x, N[i].y, N[i].z));
-        sdist += dp.norm();
-      });
-      const double concavity = sdist > 0 ? sdot / sdist : 0.0;
-      if (concavity > -c.interior_concavity) return false;
+      if (concavity_of(inner, icen, x0, x1, y0, y1) > -c.interior_concavity) return false;
       const auto margin = static_cast<float>(c.interior_margin);
       const float rim = quantile(oh, 0.99);
       if (quantile(ih, 0.9) > rim + margin) return false;
@@ -1397,14 +1433,55 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       // point over at least its width (the far side is hidden).
       std::vector<float> ovc = ov, ouc = ou;
       const float v0 = quantile(ovc, 0.01), v1 = quantile(ovc, 0.99);
-      const float u0 = quantile(ouc, 0.01);
-      const float u1 = std::max(quantile(ouc, 0.99), u0 + (v1 - v0));
+      const float u0 = quantile(ouc, c.interior_near_quantile);
+      std::vector<float> ivc = iv;
+      const float inner_width = quantile(ivc, 0.99) - quantile(ivc, 0.01);
+      const float width = std::max(
+          v1 - v0, std::min(inner_width, static_cast<float>(c.interior_width_slack) * (v1 - v0)));
+      const float u1 = std::max(quantile(ouc, 0.99), u0 + width);
       std::size_t in = 0;
       for (std::size_t k = 0; k < iu.size(); ++k) {
         in += iu[k] >= u0 - margin && iu[k] <= u1 + margin && iv[k] >= v0 - margin &&
               iv[k] <= v1 + margin;
       }
       return static_cast<double>(in) >= c.interior_inside * static_cast<double>(iu.size());
+    };
+    // An interior in pieces: l (not convex) together with the non-convex object regions it
+    // touches, transitively, then with each one it touches alone. Those of the union that passes
+    // are mapped to `outer` (the caller maps l); otherwise nothing changes.
+    auto inside_with_pieces = [&](std::uint16_t l, std::uint16_t outer) {
+      if (concavity_alone(l) > c.interior_concavity) return false;
+      auto touches = [&](std::uint16_t a, std::uint16_t b) {
+        return static_cast<double>(touch_of(a, b)) >=
+               c.interior_share * static_cast<double>(std::min(total[a], total[b]));
+      };
+      auto candidate = [&](std::uint16_t n) {
+        return n != outer && !outs[n - 1u].plane && label_map[n] == n &&
+               concavity_alone(n) <= c.interior_concavity;
+      };
+      std::vector<std::uint16_t> group{l};
+      for (std::size_t k = 0; k < group.size(); ++k) {
+        for (std::uint16_t n = 1; n <= outs.size(); ++n) {
+          if (touches(group[k], n) && std::find(group.begin(), group.end(), n) == group.end() &&
+              candidate(n)) {
+            group.push_back(n);
+          }
+        }
+      }
+      auto try_union = [&](std::span<const std::uint16_t> pieces) {
+        for (const std::uint16_t q : pieces) label_map[q] = l;
+        const bool ok = inside_container(l, outer);
+        for (const std::uint16_t q : pieces) label_map[q] = ok ? outer : q;
+        return ok;
+      };
+      if (group.size() < 2) return false;
+      const std::span<const std::uint16_t> others(group.data() + 1, group.size() - 1);
+      if (try_union(others)) return true;
+      if (others.size() < 2) return false;
+      for (std::size_t k = 0; k < others.size(); ++k) {
+        if (touches(l, others[k]) && try_union(others.subspan(k, 1))) return true;
+      }
+      return false;
     };
     // Smallest first, so a region enclosed in an enclosed region ends in the outermost one.
     std::vector<std::uint16_t> order;
@@ -1415,7 +1492,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       return outs[a - 1u].pixels < outs[b - 1u].pixels;
     });
     for (std::uint16_t l : order) {
-      if (total[l] == 0) continue;
+      if (total[l] == 0 || label_map[l] != l) continue;
       for (std::uint16_t m = 1; m <= outs.size(); ++m) {
         const std::size_t shared = border_of(l, m);
         if (outs[m - 1u].plane || (shared == 0 && gap_of(gap_border, l, m) == 0)) continue;
@@ -1426,10 +1503,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         const std::size_t shared_gap = shared + gap_of(gap_border, l, m);
         const std::size_t behind_gap = behind_of(l, m) + gap_of(gap_behind, l, m);
         if (plane && 2 * behind_gap >= shared_gap &&
-            static_cast<double>(shared_gap) >= c.interior_share * static_cast<double>(total[l]) &&
-            inside_container(l, m)) {
-          label_map[l] = m;
-          break;
+            static_cast<double>(shared_gap) >= c.interior_share * static_cast<double>(total[l])) {
+          if (inside_container(l, m) || (c.interior_pieces && inside_with_pieces(l, m))) {
+            label_map[l] = m;
+            break;
+          }
         }
         if (outs[m - 1u].pixels <= outs[l - 1u].pixels) continue;
         // Seen over the encloser's rim: most of the shared boundary is a jump with l behind. A

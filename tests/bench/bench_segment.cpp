@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <utility>
 
 #include "unstack/io/recordings.hpp"
 #include "unstack/segment/pcl_baselines.hpp"
@@ -92,6 +93,25 @@ void BM_SegmentFull(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(*data().frame));
 }
 BENCHMARK(BM_SegmentFull)->Unit(benchmark::kMillisecond);
+
+/// The same on learn36 (a pot with handles seen over its rim, a bowl, a tin): the frame where the
+/// container test runs on an interior in pieces (docs/SEGMENTATION.md, step 7).
+void BM_SegmentFullPot(benchmark::State& state) {
+  static const std::optional<std::pair<Calibration, Frame>> pot =
+      []() -> std::optional<std::pair<Calibration, Frame>> {
+    const std::string file = std::string(UNSTACK_REAL_DATA_DIR) + "/osd-learn/learn36.pcd";
+    if (!std::filesystem::exists(file)) return std::nullopt;
+    auto rec = open_pcd(file);
+    return std::pair{rec->info().calibration, *rec->next()};
+  }();
+  if (!pot) {
+    state.SkipWithError("OSD frame absent: learn36.pcd");
+    return;
+  }
+  const Segmenter seg(pot->first);
+  for (auto _ : state) benchmark::DoNotOptimize(seg.segment(pot->second));
+}
+BENCHMARK(BM_SegmentFullPot)->Unit(benchmark::kMillisecond);
 
 /// Incremental segmentation of learn20 after a change over one ground-truth object (its pixels
 /// dilated by 4), and of an unchanged frame (empty change mask).

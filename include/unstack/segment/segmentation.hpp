@@ -130,6 +130,21 @@ struct SegmenterConfig {
   double interior_concavity = 0.1;
   double interior_margin = 0.01;
   double interior_inside = 0.8;
+  /// The footprint's near end is this quantile of the other's distances along the view (a handle
+  /// or spout standing out in front holds the nearest few per cent; 0.01 until session 14).
+  double interior_near_quantile = 0.05;
+  /// The footprint extends along the view over at least the larger of the other's width and the
+  /// inside's own width capped at interior_width_slack x the other's (a wall whose side pieces,
+  /// handles or rim, are regions of their own is narrower than the container). 1 = the other's
+  /// width alone (until session 14).
+  double interior_width_slack = 1.25;
+  /// An interior in pieces (session 14): a region that fails the test alone, is not convex
+  /// (concavity at most interior_concavity) and is behind the other as above, is tested again
+  /// together with the non-convex object regions it touches (depth-continuous pairs at least
+  /// interior_share of the smaller one's boundary, transitively), then with each of them alone;
+  /// the first union that passes is merged (the floor of a pot with its curved wall, the floor
+  /// and walls of a tray: the floor alone is flat, a wall alone is not behind the rim).
+  bool interior_pieces = true;
   /// Noise pixels (in patches below min_patch_pixels) are given to a neighbouring patch by
   /// growth over depth-continuous pixels that do not cross a colour edge: chromaticity
   /// (r, g over r + g + b) differing by more than growth_chroma (L1), between pixels whose mean

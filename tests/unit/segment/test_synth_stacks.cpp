@@ -210,5 +210,62 @@ TEST(SegmenterSynth, NoisePatchesOnAFaceAreNotFolds) {
   EXPECT_LT(split.iou, 0.5) << "split without the rule";
 }
 
+// Trays seen over their near rim (synth:12 and synth:73, train split): floor and inner walls are
+// planar faces, each flat alone (not concave) and the walls not behind the rim, so the container
+// test failed on every piece and each tray was split (best IoU 0.40 / 0.53). The floor tested
+// together with the faces it touches (SegmenterConfig::interior_pieces, session 14) is one
+// concave interior within the tray's footprint; what the tray holds stays apart.
+TEST(SegmenterSynth, ATraySeenOverItsRimIsOneRegion) {
+  struct Case {
+    std::uint64_t seed;
+    int tray, held;
+  };
+  for (const Case& k : {Case{12, 10, 11}, Case{73, 13, 14}}) {
+    const synth::SynthRecording rec(synth::SynthSpec{k.seed, synth::SceneKind::kMixed, 1});
+    const synth::Scene scene = rec.sequence().at(0);
+    ASSERT_EQ(scene.object(k.tray).kind, synth::ObjectKind::kTray) << "synth:" << k.seed;
+    ASSERT_TRUE(has_link(scene, k.held, k.tray, synth::SupportType::kContain))
+        << "synth:" << k.seed;
+    const auto tray_id = static_cast<std::uint16_t>(k.tray);
+    const auto held_id = static_cast<std::uint16_t>(k.held);
+    const auto [tray, held] = best_of_two(rec, {}, tray_id, held_id);
+    SegmenterConfig off;
+    off.interior_pieces = false;
+    const Best split = best_of_two(rec, off, tray_id, held_id).first;
+    std::printf(
+        "synth:%llu tray %d: best IoU %.3f (region %u; held object %d: %.3f, region %u), "
+        "pieces off: %.3f\n",
+        static_cast<unsigned long long>(k.seed), k.tray, tray.iou, tray.region, k.held, held.iou,
+        held.region, split.iou);
+    EXPECT_GE(tray.iou, 0.9) << "synth:" << k.seed;
+    EXPECT_GE(held.iou, 0.85) << "synth:" << k.seed;
+    EXPECT_NE(tray.region, held.region) << "synth:" << k.seed;
+    EXPECT_LT(split.iou, 0.6) << "synth:" << k.seed << ": split without the rule";
+  }
+}
+
+// A box inside a tray (synth:81, train split: box 11 held by tray 9) is narrower than the tray's
+// floor seen behind it. The footprint test lets the inside be wider than the outer region by at
+// most interior_width_slack (1.25); uncapped, the tray's floor passed as the inside of the box and
+// the box joined the tray.
+TEST(SegmenterSynth, ABoxInATrayIsNotTheTraysOuterWall) {
+  const synth::SynthRecording rec(synth::SynthSpec{81, synth::SceneKind::kMixed, 1});
+  const synth::Scene scene = rec.sequence().at(0);
+  ASSERT_EQ(scene.object(9).kind, synth::ObjectKind::kTray);
+  ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
+  ASSERT_TRUE(has_link(scene, 11, 9, synth::SupportType::kContain));
+  const auto [box, tray] = best_of_two(rec, {}, 11, 9);
+  SegmenterConfig uncapped;
+  uncapped.interior_width_slack = 10.0;
+  const auto [box_u, tray_u] = best_of_two(rec, uncapped, 11, 9);
+  std::printf(
+      "synth:81 box 11: best IoU %.3f (region %u; tray 9: region %u), uncapped: %.3f "
+      "(region %u; tray: region %u)\n",
+      box.iou, box.region, tray.region, box_u.iou, box_u.region, tray_u.region);
+  EXPECT_GE(box.iou, 0.8);
+  EXPECT_NE(box.region, tray.region);
+  EXPECT_LT(box_u.iou, 0.5) << "joined to the tray floor when uncapped";
+}
+
 }  // namespace
 }  // namespace unstack
