@@ -89,6 +89,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.join_strip_groups = v != 0.0;
   } else if (k == "interior_pieces") {
     c.interior_pieces = v != 0.0;
+  } else if (k == "interior_oriented_footprint") {
+    c.interior_oriented_footprint = v != 0.0;
   } else if (k == "occluded_max_pixels") {
     c.occluded_max_pixels = static_cast<int>(v);
   } else if (k == "occluded_min_lines") {

@@ -1429,22 +1429,60 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       const auto margin = static_cast<float>(c.interior_margin);
       const float rim = quantile(oh, 0.99);
       if (quantile(ih, 0.9) > rim + margin) return false;
-      // The footprint of the outer object: its lateral extent, and along u from its nearest
-      // point over at least its width (the far side is hidden).
-      std::vector<float> ovc = ov, ouc = ou;
-      const float v0 = quantile(ovc, 0.01), v1 = quantile(ovc, 0.99);
-      const float u0 = quantile(ouc, c.interior_near_quantile);
-      std::vector<float> ivc = iv;
-      const float inner_width = quantile(ivc, 0.99) - quantile(ivc, 0.01);
-      const float width = std::max(
-          v1 - v0, std::min(inner_width, static_cast<float>(c.interior_width_slack) * (v1 - v0)));
-      const float u1 = std::max(quantile(ouc, 0.99), u0 + width);
-      std::size_t in = 0;
-      for (std::size_t k = 0; k < iu.size(); ++k) {
-        in += iu[k] >= u0 - margin && iu[k] <= u1 + margin && iv[k] >= v0 - margin &&
-              iv[k] <= v1 + margin;
+      // The footprint of the outer object: its lateral extent, and along the view from its near
+      // end over at least its width (the far side is hidden). `away` is the unit direction in
+      // (u, v) taken as "along the view"; the perpendicular is lateral.
+      auto share_inside = [&](float au, float av) {
+        auto along = [&](float pu, float pv) { return pu * au + pv * av; };
+        auto across = [&](float pu, float pv) { return pu * av - pv * au; };
+        std::vector<float> oa(ou.size()), ob(ou.size()), ib(iu.size());
+        for (std::size_t k = 0; k < ou.size(); ++k) {
+          oa[k] = along(ou[k], ov[k]);
+          ob[k] = across(ou[k], ov[k]);
+        }
+        for (std::size_t k = 0; k < iu.size(); ++k) ib[k] = across(iu[k], iv[k]);
+        const float b0 = quantile(ob, 0.01), b1 = quantile(ob, 0.99);
+        const float a0 = quantile(oa, c.interior_near_quantile);
+        std::vector<float> ibc = ib;
+        const float inner_width = quantile(ibc, 0.99) - quantile(ibc, 0.01);
+        const float width = std::max(
+            b1 - b0, std::min(inner_width, static_cast<float>(c.interior_width_slack) * (b1 - b0)));
+        const float a1 = std::max(quantile(oa, 0.99), a0 + width);
+        std::size_t in = 0;
+        for (std::size_t k = 0; k < iu.size(); ++k) {
+          const float a = along(iu[k], iv[k]);
+          in +=
+              a >= a0 - margin && a <= a1 + margin && ib[k] >= b0 - margin && ib[k] <= b1 + margin;
+        }
+        return static_cast<double>(in) / static_cast<double>(iu.size());
+      };
+      // In the camera's frame (u, v), and else in the outer region's own: its principal axis on
+      // the plane lateral, the perpendicular pointing away from the camera. A box-shaped
+      // container turned to the view has its inside behind its front wall, not behind it along u.
+      if (share_inside(1.0f, 0.0f) >= c.interior_inside) return true;
+      if (!c.interior_oriented_footprint) return false;
+      double mu = 0, mv = 0;
+      for (std::size_t k = 0; k < ou.size(); ++k) {
+        mu += ou[k];
+        mv += ov[k];
       }
-      return static_cast<double>(in) >= c.interior_inside * static_cast<double>(iu.size());
+      mu /= static_cast<double>(ou.size());
+      mv /= static_cast<double>(ou.size());
+      double cuu = 0, cuv = 0, cvv = 0;
+      for (std::size_t k = 0; k < ou.size(); ++k) {
+        const double du = ou[k] - mu, dv = ov[k] - mv;
+        cuu += du * du;
+        cuv += du * dv;
+        cvv += dv * dv;
+      }
+      // The principal axis makes the angle t with u; away = its perpendicular with a positive u.
+      const double t = 0.5 * std::atan2(2.0 * cuv, cuu - cvv);
+      float au = static_cast<float>(-std::sin(t)), av = static_cast<float>(std::cos(t));
+      if (au < 0) {
+        au = -au;
+        av = -av;
+      }
+      return share_inside(au, av) >= c.interior_inside;
     };
     // An interior in pieces: l (not convex) together with the non-convex object regions it
     // touches, transitively, then with each one it touches alone. Those of the union that passes

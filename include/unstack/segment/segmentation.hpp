@@ -145,6 +145,10 @@ struct SegmenterConfig {
   /// the first union that passes is merged (the floor of a pot with its curved wall, the floor
   /// and walls of a tray: the floor alone is flat, a wall alone is not behind the rim).
   bool interior_pieces = true;
+  /// A footprint that fails in the camera's frame (u along the view on the plane, v across) is
+  /// tried in the other region's own: its principal axis on the plane across, the perpendicular
+  /// away from the camera (a tray turned to the view; session 14).
+  bool interior_oriented_footprint = true;
   /// Noise pixels (in patches below min_patch_pixels) are given to a neighbouring patch by
   /// growth over depth-continuous pixels that do not cross a colour edge: chromaticity
   /// (r, g over r + g + b) differing by more than growth_chroma (L1), between pixels whose mean

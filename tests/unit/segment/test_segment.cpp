@@ -355,27 +355,31 @@ TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
   EXPECT_EQ(objects(off), 3u);
 }
 
-// The pot of learn36-38 (handles at both sides) seen over its near rim: its inside is a curved
-// back wall and a flat floor meeting in a fold, the outer wall in front, the handles and rim
-// pieces regions of their own. The floor alone is flat and the wall alone shares no boundary with
-// the outer wall, so the container test failed on both (best IoU 0.45 / 0.46 / 0.79, 36 and 37
-// over-segmented); tested together (SegmenterConfig::interior_pieces) they are one inside. In
-// learn36 the outer wall is narrower than the inside (its left end is a handle region), hence the
-// width slack; in learn37 the nearest 1 % of the outer wall is a handle standing out in front,
-// hence the 5 % near quantile. Each counterfactual splits the pot again.
-TEST(Segmenter, APotSeenOverItsRimIsOneRegionInOsdLearn36To38) {
+// Containers seen over their near rim. The pot of learn36-38 (handles at both sides): its
+// inside is a curved back wall and a flat floor meeting in a fold, the outer wall in front, the
+// handles and rim pieces regions of their own. The floor alone is flat and the wall alone shares
+// no boundary with the outer wall, so the container test failed on both (best IoU 0.45 / 0.46 /
+// 0.79, 36 and 37 over-segmented); tested together (SegmenterConfig::interior_pieces) they are
+// one inside. In learn36 the outer wall is narrower than the inside (its left end is a handle
+// region), hence the width slack; in learn37 the nearest 1 % of the outer wall is a handle
+// standing out in front, hence the 5 % near quantile. learn35's bowl: its inside reaches 3.4 cm
+// beside the outer band in the camera's frame, not in the band's own
+// (interior_oriented_footprint). Each counterfactual splits its container again.
+TEST(Segmenter, AContainerSeenOverItsRimIsOneRegionInOsdLearn35To38) {
   UNSTACK_REQUIRE_REAL_DATA("osd-learn/learn36.pcd");
   struct Case {
     const char* name;
     int object;
     SegmenterConfig off;
   };
-  SegmenterConfig no_pieces, no_slack, nearest;
+  SegmenterConfig no_pieces, no_slack, nearest, camera_frame;
   no_pieces.interior_pieces = false;
   no_slack.interior_width_slack = 1.0;
   nearest.interior_near_quantile = 0.01;
-  for (const Case& k : {Case{"learn36.pcd", 4, no_pieces}, Case{"learn36.pcd", 4, no_slack},
-                        Case{"learn37.pcd", 4, nearest}, Case{"learn38.pcd", 5, no_pieces}}) {
+  camera_frame.interior_oriented_footprint = false;
+  for (const Case& k : {Case{"learn35.pcd", 4, camera_frame}, Case{"learn36.pcd", 4, no_pieces},
+                        Case{"learn36.pcd", 4, no_slack}, Case{"learn37.pcd", 4, nearest},
+                        Case{"learn38.pcd", 5, no_pieces}}) {
     const ObjectScore on = osd_object_score(k.name, k.object, {});
     const ObjectScore off = osd_object_score(k.name, k.object, k.off);
     std::printf("%s object %d: best IoU %.3f, counterfactual %.3f\n", k.name, k.object, on.best_iou,
