@@ -1434,7 +1434,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       // (u, v) taken as "along the view"; the perpendicular is lateral.
       auto share_inside = [&](float au, float av) {
         auto along = [&](float pu, float pv) { return pu * au + pv * av; };
-        auto across = [&](float pu, float pv) { return pu * av - pv * au; };
+        auto across = [&](float pu, float pv) { return pv * au - pu * av; };
         std::vector<float> oa(ou.size()), ob(ou.size()), ib(iu.size());
         for (std::size_t k = 0; k < ou.size(); ++k) {
           oa[k] = along(ou[k], ov[k]);
@@ -1475,13 +1475,18 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         cuv += du * dv;
         cvv += dv * dv;
       }
-      // The principal axis makes the angle t with u; away = its perpendicular with a positive u.
+      // The principal axis makes the angle t with u; away = its perpendicular with a positive u,
+      // used within 45 degrees of u, and beyond only when the outer region is a wall (the larger
+      // variance at least 10 times the smaller): turned that far, two faces of a box (synth:16's,
+      // variance ratio 3.5, 57 degrees) have no front for an inside to lie behind.
       const double t = 0.5 * std::atan2(2.0 * cuv, cuu - cvv);
       float au = static_cast<float>(-std::sin(t)), av = static_cast<float>(std::cos(t));
       if (au < 0) {
         au = -au;
         av = -av;
       }
+      const double mid = 0.5 * (cuu + cvv), rad = std::hypot(0.5 * (cuu - cvv), cuv);
+      if (au < std::sqrt(0.5f) && mid + rad < 10.0 * (mid - rad)) return false;
       return share_inside(au, av) >= c.interior_inside;
     };
     // An interior in pieces: l (not convex) together with the non-convex object regions it
@@ -1490,8 +1495,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     auto inside_with_pieces = [&](std::uint16_t l, std::uint16_t outer) {
       if (concavity_alone(l) > c.interior_concavity) return false;
       auto touches = [&](std::uint16_t a, std::uint16_t b) {
-        return static_cast<double>(touch_of(a, b)) >=
-               c.interior_share * static_cast<double>(std::min(total[a], total[b]));
+        const std::size_t t = touch_of(a, b);
+        return t > 0 && static_cast<double>(t) >=
+                            c.interior_share * static_cast<double>(std::min(total[a], total[b]));
       };
       auto candidate = [&](std::uint16_t n) {
         return n != outer && !outs[n - 1u].plane && label_map[n] == n &&

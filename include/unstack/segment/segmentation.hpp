@@ -147,7 +147,8 @@ struct SegmenterConfig {
   bool interior_pieces = true;
   /// A footprint that fails in the camera's frame (u along the view on the plane, v across) is
   /// tried in the other region's own: its principal axis on the plane across, the perpendicular
-  /// away from the camera (a tray turned to the view; session 14).
+  /// away from the camera (a tray turned to the view; session 14); only within 45 degrees of u,
+  /// or beyond for a wall (larger variance on the plane >= 10 x the smaller).
   bool interior_oriented_footprint = true;
   /// Noise pixels (in patches below min_patch_pixels) are given to a neighbouring patch by
   /// growth over depth-continuous pixels that do not cross a colour edge: chromaticity

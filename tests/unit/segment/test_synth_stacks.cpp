@@ -273,5 +273,22 @@ TEST(SegmenterSynth, ABoxInATrayIsNotTheTraysOuterWall) {
   EXPECT_LT(box_u.iou, 0.5) << "joined to the tray floor when uncapped";
 }
 
+// A piece of a bowl behind a box (synth:16, train split: bowl 12, box 14) is not the box's
+// inside. The box's visible faces, seen turned 57 degrees from the camera's lateral direction,
+// have no clear principal axis on the table (variance ratio 3.5): the footprint in the outer
+// region's own frame is used that far from the view only for a wall (ratio >= 10). Without that
+// condition the piece passed and joined the box (best IoU 0.786).
+TEST(SegmenterSynth, TwoFacesOfABoxAreNoFrontWallForAnInside) {
+  const synth::SynthRecording rec(synth::SynthSpec{16, synth::SceneKind::kMixed, 1});
+  const synth::Scene scene = rec.sequence().at(0);
+  ASSERT_EQ(scene.object(12).kind, synth::ObjectKind::kBowl);
+  ASSERT_EQ(scene.object(14).kind, synth::ObjectKind::kBox);
+  const auto [box, bowl] = best_of_two(rec, {}, 14, 12);
+  std::printf("synth:16 box 14: best IoU %.3f (region %u; bowl 12: %.3f, region %u)\n", box.iou,
+              box.region, bowl.iou, bowl.region);
+  EXPECT_GE(box.iou, 0.9);
+  EXPECT_NE(box.region, bowl.region);
+}
+
 }  // namespace
 }  // namespace unstack
