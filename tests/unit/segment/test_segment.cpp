@@ -361,8 +361,8 @@ TEST(Segmenter, TheBandAlongABoxFootIsNotAnObjectInOsdLearn6) {
 // no boundary with the outer wall, so the container test failed on both (best IoU 0.45 / 0.46 /
 // 0.79, 36 and 37 over-segmented); tested together (SegmenterConfig::interior_pieces) they are
 // one inside. In learn36 the outer wall is narrower than the inside (its left end is a handle
-// region), hence the width slack; in learn37 the nearest 1 % of the outer wall is a handle
-// standing out in front, hence the 5 % near quantile. learn35's bowl: its inside reaches 3.4 cm
+// region), hence the width slack; in learn37 the nearest 1 % of the outer wall lies 2 cm in
+// front of the rest, hence the 5 % near quantile. learn35's bowl: its inside reaches 3.4 cm
 // beside the outer band in the camera's frame, not in the band's own
 // (interior_oriented_footprint). Each counterfactual splits its container again.
 TEST(Segmenter, AContainerSeenOverItsRimIsOneRegionInOsdLearn35To38) {
