@@ -1461,32 +1461,27 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       // container turned to the view has its inside behind its front wall, not behind it along u.
       if (share_inside(1.0f, 0.0f) >= c.interior_inside) return true;
       if (!c.interior_oriented_footprint) return false;
-      double mu = 0, mv = 0;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (std::size_t k = 0; k < ou.size(); ++k) mean += Eigen::Vector2d(ou[k], ov[k]);
+      mean /= static_cast<double>(ou.size());
+      Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
       for (std::size_t k = 0; k < ou.size(); ++k) {
-        mu += ou[k];
-        mv += ov[k];
+        const Eigen::Vector2d dp = Eigen::Vector2d(ou[k], ov[k]) - mean;
+        scatter += dp * dp.transpose();
       }
-      mu /= static_cast<double>(ou.size());
-      mv /= static_cast<double>(ou.size());
-      double cuu = 0, cuv = 0, cvv = 0;
-      for (std::size_t k = 0; k < ou.size(); ++k) {
-        const double du = ou[k] - mu, dv = ov[k] - mv;
-        cuu += du * du;
-        cuv += du * dv;
-        cvv += dv * dv;
-      }
-      // The principal axis makes the angle t with u; away = its perpendicular with a positive u,
-      // used within 45 degrees of u, and beyond only when the outer region is a wall (the larger
-      // variance at least 10 times the smaller): turned that far, two faces of a box (synth:16's,
-      // variance ratio 3.5, 57 degrees) have no front for an inside to lie behind.
-      const double t = 0.5 * std::atan2(2.0 * cuv, cuu - cvv);
-      float au = static_cast<float>(-std::sin(t)), av = static_cast<float>(std::cos(t));
+      // away = the perpendicular of the principal axis (the larger eigenvector) with a positive
+      // u, used within 45 degrees of u, and beyond only when the outer region is a wall (the
+      // larger variance at least 10 times the smaller): turned that far, two faces of a box
+      // (synth:16's, variance ratio 3.5, 57 degrees) have no front for an inside to lie behind.
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(scatter);
+      const Eigen::Vector2d axis = es.eigenvectors().col(1);
+      float au = static_cast<float>(-axis.y()), av = static_cast<float>(axis.x());
       if (au < 0) {
         au = -au;
         av = -av;
       }
-      const double mid = 0.5 * (cuu + cvv), rad = std::hypot(0.5 * (cuu - cvv), cuv);
-      if (au < std::sqrt(0.5f) && mid + rad < 10.0 * (mid - rad)) return false;
+      const Eigen::Vector2d var = es.eigenvalues();
+      if (au < std::sqrt(0.5f) && var(1) < 10.0 * var(0)) return false;
       return share_inside(au, av) >= c.interior_inside;
     };
     // An interior in pieces: l (not convex) together with the non-convex object regions it
