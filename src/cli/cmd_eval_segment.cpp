@@ -61,6 +61,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"convex_clear", &c.convex_clear},
                                       {"planar_rms", &c.planar_rms},
                                       {"fold_fit", &c.fold_fit},
+                                      {"group_fold_fit", &c.group_fold_fit},
                                       {"planar_min_width", &c.planar_min_width},
                                       {"enclosed_share", &c.enclosed_share},
                                       {"plane_distance", &c.plane_distance},
@@ -85,6 +86,10 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.crease_baseline = static_cast<int>(v);
   } else if (k == "colour_spares_convex_folds") {
     c.colour_spares_convex_folds = v != 0.0;
+  } else if (k == "colour_spares_one_plane") {
+    c.colour_spares_one_plane = v != 0.0;
+  } else if (k == "parallel_face_pixels") {
+    c.parallel_face_pixels = static_cast<std::size_t>(v);
   } else if (k == "join_strip_groups") {
     c.join_strip_groups = v != 0.0;
   } else if (k == "interior_pieces") {

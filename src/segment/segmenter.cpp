@@ -66,6 +66,11 @@ constexpr int kGap = 4;
 /// SegmenterConfig::growth_chroma_min_level; at least 10 and half of the boundary's pairs).
 /// Not yet in SegmenterConfig (a header change rebuilds most of the project); 0 disables.
 constexpr double kColourEdge = 0.35;
+/// Step 4c: a group is tested as a plane from this many pixels on; borders shorter than
+/// kGroupMinPairs pixel pairs are not tested; at most kGroupPasses passes.
+constexpr std::size_t kGroupPlanePixels = 100;
+constexpr std::size_t kGroupMinPairs = 5;
+constexpr int kGroupPasses = 8;
 
 struct PatchStats {
   std::size_t pixels = 0;
@@ -944,9 +949,10 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // patches' RMS distances to the union's plane (from the sums: n'C n + (n.(m - m_union))^2
   // for a patch of mean m and scatter C) below fold_fit x (planar_rms + 1.5 sigma_z). The
   // larger of the two, not the union's RMS: that one is dominated by the larger patch, so a
-  // small patch off its plane would still fit.
-  auto one_plane = [&](const PatchStats& sa, const PatchStats& sb) {
-    if (c.fold_fit <= 0) return false;
+  // small patch off its plane would still fit. `fit` is fold_fit for patches, group_fold_fit for
+  // the groups of step 4c.
+  auto one_plane = [&](const PatchStats& sa, const PatchStats& sb, double fit) {
+    if (fit <= 0) return false;
     const double na = static_cast<double>(sa.pixels), nb = static_cast<double>(sb.pixels);
     const Eigen::Vector3d mu = (sa.sum_p + sb.sum_p) / (na + nb);
     const Eigen::Matrix3d cu = (sa.sum_pp + sb.sum_pp) / (na + nb) - mu * mu.transpose();
@@ -960,7 +966,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     };
     const double rms = std::sqrt(std::max(0.0, std::max(mean_sq(sa, na), mean_sq(sb, nb))));
     const double z = std::min(sa.centroid().z(), sb.centroid().z());
-    return rms < c.fold_fit * (c.planar_rms + 1.5 * kinect_sigma_z(z));
+    return rms < fit * (c.planar_rms + 1.5 * kinect_sigma_z(z));
   };
   for (const auto& [key, e] : edges) {
     const auto a = static_cast<std::uint32_t>(key >> 32);
@@ -984,7 +990,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double an = across.norm();
     const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
     bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
-                      (face[a] || face[b]) && !(planar[a] && planar[b] && one_plane(sa, sb));
+                      (face[a] || face[b]) &&
+                      !(planar[a] && planar[b] && one_plane(sa, sb, c.fold_fit));
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
     // box, a box on a wider box, a lower box beside a higher one): the step between them is the
     // boundary of two objects, like a concave fold.
@@ -993,6 +1000,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       const double step = std::abs(nm.dot(across)) / static_cast<double>(e.pairs);
       const double z = std::min(sa.centroid().z(), sb.centroid().z());
       if (step > c.step_height + kinect_sigma_z(z)) is_concave = true;
+    }
+    // Two parallel faces that do not fit one plane by the same test are two surfaces too, also
+    // where the step along the boundary is below step_height: flush stacked fronts a few
+    // millimetres apart or turned by a few degrees (docs/SEGMENTATION.md, "Parallel faces and
+    // faces in pieces", session 15). Faces of one object cut by noise fit their union's plane.
+    if (c.parallel_face_pixels > 0 && c.fold_fit > 0 && flat && face[a] && face[b] &&
+        sa.pixels >= c.parallel_face_pixels && sb.pixels >= c.parallel_face_pixels &&
+        !one_plane(sa, sb, c.fold_fit)) {
+      is_concave = true;
     }
     // A colour edge: the mean chromaticities on either side of the boundary (pairs where both
     // pixels have a colour, at least half of them) differ by more than colour_edge (L1): two
@@ -1008,7 +1024,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       // docs/SEGMENTATION.md, "Colour edges at convex folds").
       const bool clear_fold = c.colour_spares_convex_folds && contact >= c.occlusion_contact &&
                               convexity > c.convex_clear && local > c.convex_clear;
-      if (dc > colour_edge && !clear_fold) is_concave = true;
+      // Nor between two parallel planar patches that fit one plane, depth-continuous along at
+      // least occlusion_contact of the boundary: one printed face (a book's cover with a band of
+      // another colour; session 15).
+      const bool one_face = c.colour_spares_one_plane && flat && planar[a] && planar[b] &&
+                            contact >= c.occlusion_contact && one_plane(sa, sb, c.fold_fit);
+      if (dc > colour_edge && !clear_fold && !one_face) is_concave = true;
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;
@@ -1101,6 +1122,89 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     for (std::uint32_t g = 0; g < np; ++g) {
       if (on_plane[g] && only[g] != kNone && only[g] != kMany) groups.unite(g, only[g]);
+    }
+  }
+
+  // 4c. Faces in pieces: a planar face cut into several groups by false folds between its noise
+  //     patches (a speckled box front, a leaning book, a wall; the per-patch tests above see
+  //     10-800 pixel pieces whose normals differ by 10-20 degrees). Two adjacent groups are
+  //     joined when, as wholes or as their patches along the shared boundary, both are planar
+  //     (RMS to their own plane below planar_rms + 1.5 sigma_z, at least kGroupPlanePixels), within
+  //     flat_angle_deg of each other and fit one plane at group_fold_fit, and the boundary is
+  //     depth-continuous along at least occlusion_contact of it. Largest boundaries first, each
+  //     group at most once a pass, until a pass joins none (docs/SEGMENTATION.md, "Parallel faces
+  //     and faces in pieces").
+  if (c.group_fold_fit > 0) {
+    auto add_to = [](PatchStats& t, const PatchStats& st) {
+      t.pixels += st.pixels;
+      t.sum_p += st.sum_p;
+      t.sum_n += st.sum_n;
+      t.sum_pp += st.sum_pp;
+    };
+    auto planar_whole = [&](const PatchStats& st) {
+      if (st.pixels < kGroupPlanePixels) return false;
+      const Eigen::Vector3d mean = st.centroid();
+      const Eigen::Matrix3d cov =
+          st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov, Eigen::EigenvaluesOnly);
+      return std::sqrt(std::max(0.0, es.eigenvalues()(0))) <
+             c.planar_rms + 1.5 * kinect_sigma_z(mean.z());
+    };
+    auto coplanar = [&](const PatchStats& x, const PatchStats& y) {
+      return planar_whole(x) && planar_whole(y) && x.normal().dot(y.normal()) > cos_flat &&
+             one_plane(x, y, c.group_fold_fit);
+    };
+    struct Border {
+      std::size_t pairs = 0, continuous = 0;
+      std::vector<std::uint32_t> side[2];  ///< patches along it, of the lower and higher group id
+    };
+    for (int pass = 0; pass < kGroupPasses; ++pass) {
+      std::vector<PatchStats> gs(np);
+      for (std::uint32_t p = 0; p < np; ++p) {
+        if (!patch_plane[p]) add_to(gs[groups.find(p)], stats[p]);
+      }
+      std::unordered_map<std::uint64_t, Border> borders;
+      for (const auto& [key, e] : edges) {
+        const auto a = static_cast<std::uint32_t>(key >> 32);
+        const auto b = static_cast<std::uint32_t>(key & 0xffffffffu);
+        if (patch_plane[a] || patch_plane[b]) continue;
+        const std::uint32_t ga = groups.find(a), gb = groups.find(b);
+        if (ga == gb) continue;
+        Border& br = borders[edge_key(std::min(ga, gb), std::max(ga, gb))];
+        br.pairs += e.pairs;
+        br.continuous += e.continuous;
+        if (e.continuous >= 2) {
+          br.side[ga < gb ? 0 : 1].push_back(a);
+          br.side[ga < gb ? 1 : 0].push_back(b);
+        }
+      }
+      auto sum_of = [&](std::vector<std::uint32_t>& v) {
+        std::sort(v.begin(), v.end());
+        v.erase(std::unique(v.begin(), v.end()), v.end());
+        PatchStats t;
+        for (const std::uint32_t p : v) add_to(t, stats[p]);
+        return t;
+      };
+      std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>> joins;
+      for (auto& [key, br] : borders) {
+        if (br.pairs < kGroupMinPairs || static_cast<double>(br.continuous) <
+                                             c.occlusion_contact * static_cast<double>(br.pairs)) {
+          continue;
+        }
+        const auto ga = static_cast<std::uint32_t>(key >> 32);
+        const auto gb = static_cast<std::uint32_t>(key & 0xffffffffu);
+        if (coplanar(gs[ga], gs[gb]) || coplanar(sum_of(br.side[0]), sum_of(br.side[1]))) {
+          joins.emplace_back(br.pairs, ga, gb);
+        }
+      }
+      if (joins.empty()) break;
+      std::sort(joins.begin(), joins.end(), std::greater<>());
+      std::vector<std::uint8_t> joined(np, 0);
+      for (const auto& [pairs, ga, gb] : joins) {
+        if (joined[ga] || joined[gb]) continue;
+        joined[ga] = joined[gb] = 1;
+        groups.unite(ga, gb);
+      }
     }
   }
 

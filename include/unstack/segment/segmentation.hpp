@@ -84,6 +84,16 @@ struct SegmenterConfig {
   /// not the sides of a fold: a face cut by noise patches reads as slightly concave there
   /// (docs/SEGMENTATION.md, "Noise patches and false folds", session 13). 0 disables.
   double fold_fit = 0.3;
+  /// ... and two parallel faces (within flat_angle_deg, both planar_min_width wide and at least
+  /// parallel_face_pixels pixels) that do not fit one plane by that test are two surfaces,
+  /// separated like a step also where the step is below step_height (flush stacked fronts a
+  /// few millimetres apart or turned by a few degrees; session 15). 0 disables.
+  std::size_t parallel_face_pixels = 100;
+  /// Faces in pieces (step 4c, session 15): two adjacent groups, as wholes or as their patches
+  /// along the shared boundary planar, parallel and fitting one plane at group_fold_fit instead
+  /// of fold_fit, depth-continuous along occlusion_contact of the boundary, are joined: one face
+  /// that false folds between its noise patches cut apart. 0 disables.
+  double group_fold_fit = 0.9;
   /// A group of strips only (no patch planar_min_width wide) that borders, depth-continuously,
   /// the dominant plane and exactly one object group (one with a patch that wide) joins it: the
   /// band along an object's foot, cut off from the object by a concave strip, is not an object
@@ -101,6 +111,9 @@ struct SegmenterConfig {
   /// fold that is depth-continuous along at least occlusion_contact of it (both convexity
   /// measures above convex_clear): that is an edge of one object whose faces differ in colour.
   bool colour_spares_convex_folds = true;
+  /// ... nor between two parallel planar patches that fit one plane (fold_fit) and are
+  /// depth-continuous along occlusion_contact of the boundary: one printed face (session 15).
+  bool colour_spares_one_plane = true;
   /// A patch is a large plane when it is planar (RMS < plane_rms + 2 sigma_z) and its extent
   /// exceeds plane_extent metres or it holds plane_share of the valid pixels.
   double plane_rms = 0.006;

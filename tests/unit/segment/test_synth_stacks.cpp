@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "unstack/segment/segmentation.hpp"
@@ -55,6 +56,11 @@ std::pair<Best, Best> best_of_two(const synth::SynthRecording& rec, const Segmen
   const Segmentation s = seg.segment(rec.frame(0));
   const LabelImage gt = rec.render(0).labels;
   return {best_region(s.labels, gt, a), best_region(s.labels, gt, b)};
+}
+
+/// Frame 0 of `rec` segmented with `config`: the best region of ground-truth object `id`.
+Best best_of(const synth::SynthRecording& rec, const SegmenterConfig& config, std::uint16_t id) {
+  return best_of_two(rec, config, id, id).first;
 }
 
 struct Pair {
@@ -167,7 +173,9 @@ TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
 // away: box 9, 6.5 x 12 x 18 cm, on box 8, 25 x 19 x 8 cm; a book leans on box 9). With patches
 // below 30 pixels treated as noise (SegmenterConfig::min_patch_pixels until session 13) the two
 // boxes were one region (best IoU 0.41 / 0.56); at 20 they are two. Checked both ways, so the
-// test shows the threshold is what separates them.
+// test shows the threshold is what separates them. Since session 15 the parallel-face test
+// (SegmenterConfig::parallel_face_pixels) separates them at 30 as well: the former code is 30
+// without it.
 TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   const synth::SynthRecording rec(synth::SynthSpec{60, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
@@ -182,9 +190,16 @@ TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   EXPECT_NE(lower.region, upper.region);
   SegmenterConfig before;
   before.min_patch_pixels = 30;
-  const auto [lower30, upper30] = best_of_two(rec, before, 8, 9);
+  const auto [lower30p, upper30p] = best_of_two(rec, before, 8, 9);
   std::printf("synth:60 boxes 8 / 9, min_patch_pixels 30: best IoU %.3f / %.3f, regions %u / %u\n",
-              lower30.iou, upper30.iou, lower30.region, upper30.region);
+              lower30p.iou, upper30p.iou, lower30p.region, upper30p.region);
+  EXPECT_NE(lower30p.region, upper30p.region) << "the parallel-face test separates them too";
+  before.parallel_face_pixels = 0;
+  const auto [lower30, upper30] = best_of_two(rec, before, 8, 9);
+  std::printf(
+      "synth:60 boxes 8 / 9, min_patch_pixels 30, no parallel-face test: best IoU %.3f / "
+      "%.3f, regions %u / %u\n",
+      lower30.iou, upper30.iou, lower30.region, upper30.region);
   EXPECT_EQ(lower30.region, upper30.region) << "one region with the former threshold";
 }
 
@@ -288,6 +303,77 @@ TEST(SegmenterSynth, TwoFacesOfABoxAreNoFrontWallForAnInside) {
               box.region, bowl.iou, bowl.region);
   EXPECT_GE(box.iou, 0.9);
   EXPECT_NE(box.region, bowl.region);
+}
+
+// Session 15, three rules for planar faces (docs/SEGMENTATION.md, "Parallel faces and faces in
+// pieces"), each shown with its switch off (train split).
+
+// Two stacked boxes whose fronts are parallel a few millimetres apart (synth:28: box 10 on box
+// 9, about 0.65 m away): their front faces do not fit one plane, yet the step between them is
+// below step_height. As two parallel faces that do not fit one plane they are two surfaces
+// (SegmenterConfig::parallel_face_pixels); without that test the boxes were one region (best
+// IoU 0.30 / 0.63).
+TEST(SegmenterSynth, ParallelFrontsOffOnePlaneAreTwoObjects) {
+  const synth::SynthRecording rec(synth::SynthSpec{28, synth::SceneKind::kMixed, 1});
+  const synth::Scene scene = rec.sequence().at(0);
+  ASSERT_EQ(scene.object(9).kind, synth::ObjectKind::kBox);
+  ASSERT_EQ(scene.object(10).kind, synth::ObjectKind::kBox);
+  ASSERT_TRUE(has_link(scene, 10, 9, synth::SupportType::kBelow));
+  const auto [lower, upper] = best_of_two(rec, {}, 9, 10);
+  SegmenterConfig off;
+  off.parallel_face_pixels = 0;
+  const auto [lower_off, upper_off] = best_of_two(rec, off, 9, 10);
+  std::printf(
+      "synth:28 boxes 9 / 10: best IoU %.3f / %.3f, regions %u / %u; test off: %.3f / "
+      "%.3f, regions %u / %u\n",
+      lower.iou, upper.iou, lower.region, upper.region, lower_off.iou, upper_off.iou,
+      lower_off.region, upper_off.region);
+  EXPECT_GE(lower.iou, 0.75);
+  EXPECT_GE(upper.iou, 0.9);
+  EXPECT_NE(lower.region, upper.region);
+  EXPECT_EQ(lower_off.region, upper_off.region) << "one region without the test";
+}
+
+// A face cut into groups by false folds between its noise patches: the speckled front of a box
+// (synth:53, box 6, 1.24 m) and the cover of a leaning book (synth:46, book 10, 1.35 m) were
+// each two regions or more (best IoU 0.51 both). The groups, planar and parallel, fit one plane
+// and are joined (step 4c, SegmenterConfig::group_fold_fit).
+TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
+  for (const auto& [seed, id, kind] : {std::tuple{53ULL, 6, synth::ObjectKind::kBox},
+                                       std::tuple{46ULL, 10, synth::ObjectKind::kBook}}) {
+    const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
+    ASSERT_EQ(rec.sequence().at(0).object(id).kind, kind) << "synth:" << seed;
+    const auto obj = static_cast<std::uint16_t>(id);
+    const Best on = best_of(rec, {}, obj);
+    SegmenterConfig off;
+    off.group_fold_fit = 0;
+    const Best no = best_of(rec, off, obj);
+    std::printf("synth:%llu object %d: best IoU %.3f, step 4c off: %.3f\n",
+                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
+    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
+    EXPECT_LT(no.iou, 0.6) << "synth:" << seed << " split without step 4c";
+  }
+}
+
+// A printed face whose bands of another colour cut it into patches with a colour edge between
+// them (synth:38, box 8; synth:50, box 7, both about 1 m): the patches fit one plane and are
+// depth-continuous, so the colour edge is not an object boundary there
+// (SegmenterConfig::colour_spares_one_plane); with it off each box was split (best IoU 0.62,
+// 0.56).
+TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
+  for (const auto& [seed, id] : {std::pair{38ULL, 8}, std::pair{50ULL, 7}}) {
+    const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
+    ASSERT_EQ(rec.sequence().at(0).object(id).kind, synth::ObjectKind::kBox) << "synth:" << seed;
+    const auto obj = static_cast<std::uint16_t>(id);
+    const Best on = best_of(rec, {}, obj);
+    SegmenterConfig off;
+    off.colour_spares_one_plane = false;
+    const Best no = best_of(rec, off, obj);
+    std::printf("synth:%llu box %d: best IoU %.3f, colour edges on one plane: %.3f\n",
+                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
+    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
+    EXPECT_LT(no.iou, 0.7) << "synth:" << seed << " split by its colour bands";
+  }
 }
 
 }  // namespace
