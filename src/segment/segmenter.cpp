@@ -83,6 +83,23 @@ struct PatchStats {
     const double n = sum_n.norm();
     return n > 0 ? Eigen::Vector3d(sum_n / n) : Eigen::Vector3d::Zero();
   }
+  /// The eigenvalues of the points' scatter, ascending, clamped at 0: the first is the squared
+  /// RMS distance to the best-fit plane.
+  [[nodiscard]] Eigen::Vector3d scatter_eigenvalues() const {
+    const Eigen::Vector3d mean = centroid();
+    const Eigen::Matrix3d cov = sum_pp / static_cast<double>(pixels) - mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov, Eigen::EigenvaluesOnly);
+    return es.eigenvalues().cwiseMax(0.0);
+  }
+  /// Adds another patch's pixels (a group's statistics are the sum of its patches').
+  void add(const PatchStats& o) {
+    pixels += o.pixels;
+    sum_p += o.sum_p;
+    sum_n += o.sum_n;
+    sum_pp += o.sum_pp;
+    lo = lo.cwiseMin(o.lo);
+    hi = hi.cwiseMax(o.hi);
+  }
 };
 
 struct Edge {
@@ -915,17 +932,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // planar_min_width pixels wide (folds only). A strip of pixels lies on a line, which fits any
   // plane: the width is that of a rectangle with the patch's pixel count and its aspect ratio,
   // sqrt(pixels x L / W) with L / W = sqrt(lambda_max / lambda_mid) of its 3D scatter.
+  // The plane-fit tolerance at depth z (planar_rms + 1.5 sigma_z): for a patch, for a group
+  // (step 4c), and scaled by fold_fit / group_fold_fit for two of them (one_plane below).
+  auto plane_tolerance = [&](double z) { return c.planar_rms + 1.5 * kinect_sigma_z(z); };
   std::vector<std::uint8_t> planar(np, 0), face(np, 0), wide(np, 0);
   for (std::uint32_t p = 0; p < np; ++p) {
     const PatchStats& st = stats[p];
     if (st.pixels < c.min_patch_pixels) continue;
-    const Eigen::Vector3d mean = st.centroid();
-    const Eigen::Matrix3d cov =
-        st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);
-    const double rms = std::sqrt(ev(0));
-    planar[p] = rms < c.planar_rms + 1.5 * kinect_sigma_z(mean.z()) ? 1 : 0;
+    const Eigen::Vector3d ev = st.scatter_eigenvalues();
+    planar[p] = std::sqrt(ev(0)) < plane_tolerance(st.centroid().z()) ? 1 : 0;
     const double width =
         ev(2) > 0.0 ? std::sqrt(static_cast<double>(st.pixels) * std::sqrt(ev(1) / ev(2))) : 0.0;
     wide[p] = width >= c.planar_min_width ? 1 : 0;
@@ -966,7 +981,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     };
     const double rms = std::sqrt(std::max(0.0, std::max(mean_sq(sa, na), mean_sq(sb, nb))));
     const double z = std::min(sa.centroid().z(), sb.centroid().z());
-    return rms < fit * (c.planar_rms + 1.5 * kinect_sigma_z(z));
+    return rms < fit * plane_tolerance(z);
   };
   for (const auto& [key, e] : edges) {
     const auto a = static_cast<std::uint32_t>(key >> 32);
@@ -981,6 +996,13 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double dn = dcen.norm();
     const double convexity = dn > 1e-9 ? (na - nb).dot(dcen / dn) : 0.0;
     const bool flat = na.dot(nb) > cos_flat;
+    // Whether the two planar patches fit one plane (fold_fit), computed at most once per edge:
+    // the fold, parallel-face and colour tests below each ask.
+    int fits = -1;
+    auto fit_one_plane = [&] {
+      if (fits < 0) fits = planar[a] && planar[b] && one_plane(sa, sb, c.fold_fit) ? 1 : 0;
+      return fits == 1;
+    };
     // A concave fold separates objects only when one side is planar (a box face, a table, a
     // book); a concavity between two curved patches is the inside of one object (a bowl, a mug).
     // The same criterion on the boundary itself: the mean offset between the pixels on either
@@ -990,8 +1012,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double an = across.norm();
     const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
     bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
-                      (face[a] || face[b]) &&
-                      !(planar[a] && planar[b] && one_plane(sa, sb, c.fold_fit));
+                      (face[a] || face[b]) && !fit_one_plane();
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
     // box, a box on a wider box, a lower box beside a higher one): the step between them is the
     // boundary of two objects, like a concave fold.
@@ -1007,7 +1028,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // faces in pieces", session 15). Faces of one object cut by noise fit their union's plane.
     if (c.parallel_face_pixels > 0 && c.fold_fit > 0 && flat && face[a] && face[b] &&
         sa.pixels >= c.parallel_face_pixels && sb.pixels >= c.parallel_face_pixels &&
-        !one_plane(sa, sb, c.fold_fit)) {
+        !fit_one_plane()) {
       is_concave = true;
     }
     // A colour edge: the mean chromaticities on either side of the boundary (pairs where both
@@ -1027,8 +1048,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       // Nor between two parallel planar patches that fit one plane, depth-continuous along at
       // least occlusion_contact of the boundary: one printed face (a book's cover with a band of
       // another colour; session 15).
-      const bool one_face = c.colour_spares_one_plane && flat && planar[a] && planar[b] &&
-                            contact >= c.occlusion_contact && one_plane(sa, sb, c.fold_fit);
+      const bool one_face =
+          c.colour_spares_one_plane && flat && contact >= c.occlusion_contact && fit_one_plane();
       if (dc > colour_edge && !clear_fold && !one_face) is_concave = true;
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
@@ -1135,20 +1156,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   //     group at most once a pass, until a pass joins none (docs/SEGMENTATION.md, "Parallel faces
   //     and faces in pieces").
   if (c.group_fold_fit > 0) {
-    auto add_to = [](PatchStats& t, const PatchStats& st) {
-      t.pixels += st.pixels;
-      t.sum_p += st.sum_p;
-      t.sum_n += st.sum_n;
-      t.sum_pp += st.sum_pp;
-    };
     auto planar_whole = [&](const PatchStats& st) {
-      if (st.pixels < kGroupPlanePixels) return false;
-      const Eigen::Vector3d mean = st.centroid();
-      const Eigen::Matrix3d cov =
-          st.sum_pp / static_cast<double>(st.pixels) - mean * mean.transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov, Eigen::EigenvaluesOnly);
-      return std::sqrt(std::max(0.0, es.eigenvalues()(0))) <
-             c.planar_rms + 1.5 * kinect_sigma_z(mean.z());
+      return st.pixels >= kGroupPlanePixels &&
+             std::sqrt(st.scatter_eigenvalues()(0)) < plane_tolerance(st.centroid().z());
     };
     auto coplanar = [&](const PatchStats& x, const PatchStats& y) {
       return planar_whole(x) && planar_whole(y) && x.normal().dot(y.normal()) > cos_flat &&
@@ -1161,7 +1171,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     for (int pass = 0; pass < kGroupPasses; ++pass) {
       std::vector<PatchStats> gs(np);
       for (std::uint32_t p = 0; p < np; ++p) {
-        if (!patch_plane[p]) add_to(gs[groups.find(p)], stats[p]);
+        if (!patch_plane[p]) gs[groups.find(p)].add(stats[p]);
       }
       std::unordered_map<std::uint64_t, Border> borders;
       for (const auto& [key, e] : edges) {
@@ -1182,7 +1192,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         std::sort(v.begin(), v.end());
         v.erase(std::unique(v.begin(), v.end()), v.end());
         PatchStats t;
-        for (const std::uint32_t p : v) add_to(t, stats[p]);
+        for (const std::uint32_t p : v) t.add(stats[p]);
         return t;
       };
       std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>> joins;
@@ -1216,13 +1226,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   std::vector<std::uint8_t> gplane(np, 0);
   for (std::uint32_t p = 0; p < np; ++p) {
     const std::uint32_t g = groups.find(p);
-    PatchStats& s = gstats[g];
-    s.pixels += stats[p].pixels;
-    s.sum_p += stats[p].sum_p;
-    s.sum_n += stats[p].sum_n;
-    s.sum_pp += stats[p].sum_pp;
-    s.lo = s.lo.cwiseMin(stats[p].lo);
-    s.hi = s.hi.cwiseMax(stats[p].hi);
+    gstats[g].add(stats[p]);
     if (patch_plane[p]) gplane[g] = 1;
   }
   // Pixels per group as labelled: core pixels plus the noise pixels the growth gave it. A small

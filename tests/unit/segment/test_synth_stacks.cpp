@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <optional>
 #include <tuple>
 #include <utility>
 
@@ -61,6 +62,17 @@ std::pair<Best, Best> best_of_two(const synth::SynthRecording& rec, const Segmen
 /// Frame 0 of `rec` segmented with `config`: the best region of ground-truth object `id`.
 Best best_of(const synth::SynthRecording& rec, const SegmenterConfig& config, std::uint16_t id) {
   return best_of_two(rec, config, id, id).first;
+}
+
+/// Object `id` of synth:SEED (mixed, frame 0) segmented with the defaults and with `off`: its
+/// best regions, or nothing when the object is not of `kind` (not the scene the test assumes).
+std::optional<std::pair<Best, Best>> with_and_without(std::uint64_t seed, int id,
+                                                      synth::ObjectKind kind,
+                                                      const SegmenterConfig& off) {
+  const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
+  if (rec.sequence().at(0).object(id).kind != kind) return std::nullopt;
+  const auto obj = static_cast<std::uint16_t>(id);
+  return std::pair{best_of(rec, {}, obj), best_of(rec, off, obj)};
 }
 
 struct Pair {
@@ -339,15 +351,13 @@ TEST(SegmenterSynth, ParallelFrontsOffOnePlaneAreTwoObjects) {
 // each two regions or more (best IoU 0.51 both). The groups, planar and parallel, fit one plane
 // and are joined (step 4c, SegmenterConfig::group_fold_fit).
 TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
+  SegmenterConfig off;
+  off.group_fold_fit = 0;
   for (const auto& [seed, id, kind] : {std::tuple{53ULL, 6, synth::ObjectKind::kBox},
                                        std::tuple{46ULL, 10, synth::ObjectKind::kBook}}) {
-    const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
-    ASSERT_EQ(rec.sequence().at(0).object(id).kind, kind) << "synth:" << seed;
-    const auto obj = static_cast<std::uint16_t>(id);
-    const Best on = best_of(rec, {}, obj);
-    SegmenterConfig off;
-    off.group_fold_fit = 0;
-    const Best no = best_of(rec, off, obj);
+    const auto r = with_and_without(seed, id, kind, off);
+    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": another kind";
+    const auto& [on, no] = *r;
     std::printf("synth:%llu object %d: best IoU %.3f, step 4c off: %.3f\n",
                 static_cast<unsigned long long>(seed), id, on.iou, no.iou);
     EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
@@ -361,14 +371,12 @@ TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
 // (SegmenterConfig::colour_spares_one_plane); with it off each box was split (best IoU 0.62,
 // 0.56).
 TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
+  SegmenterConfig off;
+  off.colour_spares_one_plane = false;
   for (const auto& [seed, id] : {std::pair{38ULL, 8}, std::pair{50ULL, 7}}) {
-    const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
-    ASSERT_EQ(rec.sequence().at(0).object(id).kind, synth::ObjectKind::kBox) << "synth:" << seed;
-    const auto obj = static_cast<std::uint16_t>(id);
-    const Best on = best_of(rec, {}, obj);
-    SegmenterConfig off;
-    off.colour_spares_one_plane = false;
-    const Best no = best_of(rec, off, obj);
+    const auto r = with_and_without(seed, id, synth::ObjectKind::kBox, off);
+    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": not a box";
+    const auto& [on, no] = *r;
     std::printf("synth:%llu box %d: best IoU %.3f, colour edges on one plane: %.3f\n",
                 static_cast<unsigned long long>(seed), id, on.iou, no.iou);
     EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
