@@ -108,6 +108,8 @@ struct Edge {
   /// Sum over the pairs of p(lower patch id) - p(higher patch id): its mean projected on the
   /// patches' normal is the height of a step between two parallel surfaces.
   float across[3] = {0, 0, 0};
+  /// The same over the depth-continuous pairs only.
+  float across_continuous[3] = {0, 0, 0};
   /// Pairs where both sides have a colour, and the sums of their chromaticities (lower patch id
   /// side first).
   std::uint32_t coloured = 0;
@@ -908,7 +910,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
           e.across[1] += sgn * (P[i].y - P[j].y);
           e.across[2] += sgn * (P[i].z - P[j].z);
           const double z = std::min(P[i].z, P[j].z);
-          if (std::abs(P[i].z - P[j].z) < k * (c.depth_abs + c.depth_rel * z * z)) ++e.continuous;
+          if (std::abs(P[i].z - P[j].z) < k * (c.depth_abs + c.depth_rel * z * z)) {
+            ++e.continuous;
+            e.across_continuous[0] += sgn * (P[i].x - P[j].x);
+            e.across_continuous[1] += sgn * (P[i].y - P[j].y);
+            e.across_continuous[2] += sgn * (P[i].z - P[j].z);
+          }
           if (use_colour) {
             const std::uint16_t ci = chroma_of(i), cj = chroma_of(j);
             if (ci != kDark && cj != kDark) {
@@ -1054,10 +1061,18 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     if (is_concave && !tiny) concave.emplace_back(a, b);
     if (e.continuous < 2 || contact < c.min_contact) continue;
-    // Partly discontinuous and not clearly convex: an occlusion boundary, not a fold.
-    if (!tiny && contact < c.occlusion_contact &&
-        !(convexity > c.convex_clear && local > c.convex_clear)) {
-      continue;
+    // Partly discontinuous and not clearly convex: an occlusion boundary, not a fold. Along a
+    // boundary continuous for at least continuous_fold_contact of it, the convexity along it is
+    // measured where it is continuous (elsewhere the offset is the depth jump, not the fold).
+    if (!tiny && contact < c.occlusion_contact) {
+      double along = local;
+      if (c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact) {
+        const Eigen::Vector3d ac(e.across_continuous[0], e.across_continuous[1],
+                                 e.across_continuous[2]);
+        const double acn = ac.norm();
+        along = acn > 1e-9 ? (na - nb).dot(ac / acn) : 0.0;
+      }
+      if (!(convexity > c.convex_clear && along > c.convex_clear)) continue;
     }
     if (tiny || !is_concave) {
       // Tiny patches (crease bands, noise) attach first, then strong contacts.
@@ -1599,8 +1614,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       if (concavity_alone(l) > c.interior_concavity) return false;
       auto touches = [&](std::uint16_t a, std::uint16_t b) {
         const std::size_t t = touch_of(a, b);
-        return t > 0 && static_cast<double>(t) >=
-                            c.interior_share * static_cast<double>(std::min(total[a], total[b]));
+        return t > 0 &&
+               static_cast<double>(t) >=
+                   c.interior_piece_touch * static_cast<double>(std::min(total[a], total[b]));
       };
       auto candidate = [&](std::uint16_t n) {
         return n != outer && !outs[n - 1u].plane && label_map[n] == n &&

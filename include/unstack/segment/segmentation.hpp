@@ -107,6 +107,14 @@ struct SegmenterConfig {
   /// seen beside or in front of another (docs/SEGMENTATION.md, same section).
   double occlusion_contact = 0.95;
   double convex_clear = 0.16;  ///< 0.2 until session 12 (docs/SEGMENTATION.md, "Speckle holes")
+  /// On a boundary depth-continuous along at least continuous_fold_contact of it (and below
+  /// occlusion_contact), the convexity along the boundary of the rule above is measured over
+  /// the depth-continuous pairs only: across the others the offset is the depth jump of an
+  /// occlusion, not the fold (a box's top and front with part of the fold in a speckle hole or
+  /// behind an occluder). Less continuous boundaries keep the measure over all pairs: two boxes
+  /// side by side touching along 64 % of their boundary (synth:90) meet at what looks like a
+  /// fold where they touch. 0 disables (session 16; docs/SEGMENTATION.md, "Folds seen in part").
+  double continuous_fold_contact = 0.7;
   /// A colour edge (two objects, like a concave fold) is not looked for across a clear convex
   /// fold that is depth-continuous along at least occlusion_contact of it (both convexity
   /// measures above convex_clear): that is an edge of one object whose faces differ in colour.
@@ -154,10 +162,14 @@ struct SegmenterConfig {
   /// An interior in pieces (session 14): a region that fails the test alone, is not convex
   /// (concavity at most interior_concavity) and is behind the other as above, is tested again
   /// together with the non-convex object regions it touches (depth-continuous pairs at least
-  /// interior_share of the smaller one's boundary, transitively), then with each of them alone;
+  /// interior_piece_touch of the smaller one's boundary, transitively), then with each alone;
   /// the first union that passes is merged (the floor of a pot with its curved wall, the floor
   /// and walls of a tray: the floor alone is flat, a wall alone is not behind the rim).
   bool interior_pieces = true;
+  /// ... where a piece touches the region or another piece along at least interior_piece_touch
+  /// of the smaller one's boundary (interior_share, 0.15, until session 16: a tray's flat floor
+  /// meets its inner walls at a corner where few pixel pairs have depth and normals).
+  double interior_piece_touch = 0.05;
   /// A footprint that fails in the camera's frame (u along the view on the plane, v across) is
   /// tried in the other region's own: its principal axis on the plane across, the perpendicular
   /// away from the camera (a tray turned to the view; session 14); only within 45 degrees of u,

@@ -384,5 +384,49 @@ TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
   }
 }
 
+// Two faces of one object whose fold is continuous in depth along 70-95 % of it (the rest a
+// speckle hole or an occluder's edge; train split): synth:35's box 4 (1.05 m), synth:30's box 8
+// (1.07 m), synth:56's bowl 5 and synth:74's tray 15. Measured over all the boundary's pairs the
+// convexity along the fold is the depth jump's where it is not continuous, not clearly convex,
+// and the partial-contact rule kept the pieces apart (best IoU 0.59 / 0.72 / 0.32 / 0.28);
+// measured where the boundary is continuous (SegmenterConfig::continuous_fold_contact) it is the
+// fold's, and each is one region.
+TEST(SegmenterSynth, AFoldSeenInPartIsOneObject) {
+  SegmenterConfig off;
+  off.continuous_fold_contact = 0;
+  for (const auto& [seed, id, kind] : {std::tuple{35ULL, 4, synth::ObjectKind::kBox},
+                                       std::tuple{30ULL, 8, synth::ObjectKind::kBox},
+                                       std::tuple{56ULL, 5, synth::ObjectKind::kBowl},
+                                       std::tuple{74ULL, 15, synth::ObjectKind::kTray}}) {
+    const auto r = with_and_without(seed, id, kind, off);
+    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": another kind";
+    const auto& [on, no] = *r;
+    std::printf("synth:%llu object %d: best IoU %.3f, convexity over all pairs: %.3f\n",
+                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
+    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
+    EXPECT_LT(no.iou, 0.75) << "synth:" << seed << " split with the former measure";
+  }
+}
+
+// Trays whose flat floor meets the inner walls at a corner with few valid, depth-continuous
+// pixel pairs (train split: synth:1's tray 9, 0.91 m; synth:72's tray 8, 0.94 m): the floor
+// touches a wall along 5-15 % of the smaller one's boundary, below the former threshold
+// (interior_share, 0.15), so the floor was tested alone, flat, not concave, and the tray was
+// split (best IoU 0.35 / 0.41). With the walls as pieces of the interior
+// (SegmenterConfig::interior_piece_touch) each tray is one region.
+TEST(SegmenterSynth, ATraysFloorMeetingItsWallsAtACornerIsPartOfTheTray) {
+  SegmenterConfig off;
+  off.interior_piece_touch = 0.15;
+  for (const auto& [seed, id] : {std::pair{1ULL, 9}, std::pair{72ULL, 8}}) {
+    const auto r = with_and_without(seed, id, synth::ObjectKind::kTray, off);
+    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": not a tray";
+    const auto& [on, no] = *r;
+    std::printf("synth:%llu tray %d: best IoU %.3f, pieces touching along >= 15 %%: %.3f\n",
+                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
+    EXPECT_GE(on.iou, 0.75) << "synth:" << seed;
+    EXPECT_LT(no.iou, 0.5) << "synth:" << seed << " split with the former threshold";
+  }
+}
+
 }  // namespace
 }  // namespace unstack
