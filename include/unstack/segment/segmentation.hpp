@@ -110,10 +110,10 @@ struct SegmenterConfig {
   /// On a boundary depth-continuous along at least continuous_fold_contact of it (and below
   /// occlusion_contact), the convexity along the boundary of the rule above is measured over
   /// the depth-continuous pairs only: across the others the offset is the depth jump of an
-  /// occlusion, not the fold (a box's top and front with part of the fold in a speckle hole or
-  /// behind an occluder). Less continuous boundaries keep the measure over all pairs: two boxes
-  /// side by side touching along 64 % of their boundary (synth:90) meet at what looks like a
-  /// fold where they touch. 0 disables (session 16; docs/SEGMENTATION.md, "Folds seen in part").
+  /// occlusion, not the fold (part of a fold in speckle holes or behind an occluder). Less
+  /// continuous boundaries keep the measure over all pairs: two boxes side by side touching
+  /// along 64 % of their boundary (synth:90) meet at what looks like a fold where they touch.
+  /// 0 disables (session 16; docs/SEGMENTATION.md, "Folds seen in part and tray floors").
   double continuous_fold_contact = 0.7;
   /// A colour edge (two objects, like a concave fold) is not looked for across a clear convex
   /// fold that is depth-continuous along at least occlusion_contact of it (both convexity

@@ -385,7 +385,8 @@ TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
 }
 
 // Two faces of one object whose fold is continuous in depth along 70-95 % of it (the rest a
-// speckle hole or an occluder's edge; train split): synth:35's box 4 (1.05 m), synth:30's box 8
+// depth jump; train split): synth:35's box 4 (1.05 m, its side face speckled along the fold),
+// synth:30's box 8
 // (1.07 m), synth:56's bowl 5 and synth:74's tray 15. Measured over all the boundary's pairs the
 // convexity along the fold is the depth jump's where it is not continuous, not clearly convex,
 // and the partial-contact rule kept the pieces apart (best IoU 0.59 / 0.72 / 0.32 / 0.28);
