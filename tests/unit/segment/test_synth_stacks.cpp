@@ -6,9 +6,9 @@
 // IoU 0.19 / 0.12 for the plates, 0.44 / 0.54 for the boxes).
 #include <gtest/gtest.h>
 
+#include <initializer_list>
 #include <map>
 #include <optional>
-#include <tuple>
 #include <utility>
 
 #include "unstack/segment/segmentation.hpp"
@@ -73,6 +73,28 @@ std::optional<std::pair<Best, Best>> with_and_without(std::uint64_t seed, int id
   if (rec.sequence().at(0).object(id).kind != kind) return std::nullopt;
   const auto obj = static_cast<std::uint16_t>(id);
   return std::pair{best_of(rec, {}, obj), best_of(rec, off, obj)};
+}
+
+/// One object of a synth:SEED scene (mixed, frame 0) that a rule keeps whole.
+struct WholeCase {
+  std::uint64_t seed;
+  int id;
+  synth::ObjectKind kind;
+};
+
+/// Each case's object has best IoU >= on_min with the defaults and < off_max with `off` (the
+/// rule switched off, `off_label` in the printed figures), so the rule is what keeps it whole.
+void expect_whole_only_with(std::initializer_list<WholeCase> cases, const SegmenterConfig& off,
+                            double on_min, double off_max, const char* off_label) {
+  for (const WholeCase& k : cases) {
+    const auto r = with_and_without(k.seed, k.id, k.kind, off);
+    ASSERT_TRUE(r.has_value()) << "synth:" << k.seed << " object " << k.id << ": another kind";
+    const auto& [on, no] = *r;
+    std::printf("synth:%llu object %d: best IoU %.3f, %s: %.3f\n",
+                static_cast<unsigned long long>(k.seed), k.id, on.iou, off_label, no.iou);
+    EXPECT_GE(on.iou, on_min) << "synth:" << k.seed;
+    EXPECT_LT(no.iou, off_max) << "synth:" << k.seed << ": split with " << off_label;
+  }
 }
 
 struct Pair {
@@ -353,16 +375,8 @@ TEST(SegmenterSynth, ParallelFrontsOffOnePlaneAreTwoObjects) {
 TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
   SegmenterConfig off;
   off.group_fold_fit = 0;
-  for (const auto& [seed, id, kind] : {std::tuple{53ULL, 6, synth::ObjectKind::kBox},
-                                       std::tuple{46ULL, 10, synth::ObjectKind::kBook}}) {
-    const auto r = with_and_without(seed, id, kind, off);
-    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": another kind";
-    const auto& [on, no] = *r;
-    std::printf("synth:%llu object %d: best IoU %.3f, step 4c off: %.3f\n",
-                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
-    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
-    EXPECT_LT(no.iou, 0.6) << "synth:" << seed << " split without step 4c";
-  }
+  expect_whole_only_with({{53, 6, synth::ObjectKind::kBox}, {46, 10, synth::ObjectKind::kBook}},
+                         off, 0.85, 0.6, "step 4c off");
 }
 
 // A printed face whose bands of another colour cut it into patches with a colour edge between
@@ -373,40 +387,25 @@ TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
 TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
   SegmenterConfig off;
   off.colour_spares_one_plane = false;
-  for (const auto& [seed, id] : {std::pair{38ULL, 8}, std::pair{50ULL, 7}}) {
-    const auto r = with_and_without(seed, id, synth::ObjectKind::kBox, off);
-    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": not a box";
-    const auto& [on, no] = *r;
-    std::printf("synth:%llu box %d: best IoU %.3f, colour edges on one plane: %.3f\n",
-                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
-    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
-    EXPECT_LT(no.iou, 0.7) << "synth:" << seed << " split by its colour bands";
-  }
+  expect_whole_only_with({{38, 8, synth::ObjectKind::kBox}, {50, 7, synth::ObjectKind::kBox}}, off,
+                         0.85, 0.7, "colour edges on one plane");
 }
 
 // Two faces of one object whose fold is continuous in depth along 70-95 % of it (the rest a
 // depth jump; train split): synth:35's box 4 (1.05 m, its side face speckled along the fold),
-// synth:30's box 8
-// (1.07 m), synth:56's bowl 5 and synth:74's tray 15. Measured over all the boundary's pairs the
-// convexity along the fold is the depth jump's where it is not continuous, not clearly convex,
-// and the partial-contact rule kept the pieces apart (best IoU 0.59 / 0.72 / 0.32 / 0.28);
-// measured where the boundary is continuous (SegmenterConfig::continuous_fold_contact) it is the
-// fold's, and each is one region.
+// synth:30's box 8 (1.07 m), synth:56's bowl 5 and synth:74's tray 15. Measured over all the
+// boundary's pairs the convexity along the fold is the depth jump's where it is not continuous, not
+// clearly convex, and the partial-contact rule kept the pieces apart (best IoU 0.59 / 0.72 / 0.32 /
+// 0.28); measured where the boundary is continuous (SegmenterConfig::continuous_fold_contact) it is
+// the fold's, and each is one region.
 TEST(SegmenterSynth, AFoldSeenInPartIsOneObject) {
   SegmenterConfig off;
   off.continuous_fold_contact = 0;
-  for (const auto& [seed, id, kind] : {std::tuple{35ULL, 4, synth::ObjectKind::kBox},
-                                       std::tuple{30ULL, 8, synth::ObjectKind::kBox},
-                                       std::tuple{56ULL, 5, synth::ObjectKind::kBowl},
-                                       std::tuple{74ULL, 15, synth::ObjectKind::kTray}}) {
-    const auto r = with_and_without(seed, id, kind, off);
-    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": another kind";
-    const auto& [on, no] = *r;
-    std::printf("synth:%llu object %d: best IoU %.3f, convexity over all pairs: %.3f\n",
-                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
-    EXPECT_GE(on.iou, 0.85) << "synth:" << seed;
-    EXPECT_LT(no.iou, 0.75) << "synth:" << seed << " split with the former measure";
-  }
+  expect_whole_only_with({{35, 4, synth::ObjectKind::kBox},
+                          {30, 8, synth::ObjectKind::kBox},
+                          {56, 5, synth::ObjectKind::kBowl},
+                          {74, 15, synth::ObjectKind::kTray}},
+                         off, 0.85, 0.75, "fold convexity over all pairs");
 }
 
 // Trays whose flat floor meets the inner walls at a corner with few valid, depth-continuous
@@ -418,15 +417,8 @@ TEST(SegmenterSynth, AFoldSeenInPartIsOneObject) {
 TEST(SegmenterSynth, ATraysFloorMeetingItsWallsAtACornerIsPartOfTheTray) {
   SegmenterConfig off;
   off.interior_piece_touch = 0.15;
-  for (const auto& [seed, id] : {std::pair{1ULL, 9}, std::pair{72ULL, 8}}) {
-    const auto r = with_and_without(seed, id, synth::ObjectKind::kTray, off);
-    ASSERT_TRUE(r.has_value()) << "synth:" << seed << " object " << id << ": not a tray";
-    const auto& [on, no] = *r;
-    std::printf("synth:%llu tray %d: best IoU %.3f, pieces touching along >= 15 %%: %.3f\n",
-                static_cast<unsigned long long>(seed), id, on.iou, no.iou);
-    EXPECT_GE(on.iou, 0.75) << "synth:" << seed;
-    EXPECT_LT(no.iou, 0.5) << "synth:" << seed << " split with the former threshold";
-  }
+  expect_whole_only_with({{1, 9, synth::ObjectKind::kTray}, {72, 8, synth::ObjectKind::kTray}}, off,
+                         0.75, 0.5, "pieces touching along >= 15 %");
 }
 
 }  // namespace
