@@ -1014,10 +1014,14 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // book); a concavity between two curved patches is the inside of one object (a bowl, a mug).
     // The same criterion on the boundary itself: the mean offset between the pixels on either
     // side (a few millimetres across the fold) instead of the centroids, which for large or
-    // irregular patches can lie anywhere. Concave by either is concave.
+    // irregular patches can lie anywhere. Concave by either is concave. (The same measure over
+    // the depth-continuous pairs only is the partial-contact rule's, below.)
+    auto convexity_along = [&](const Eigen::Vector3d& offset) {
+      const double len = offset.norm();
+      return len > 1e-9 ? (na - nb).dot(offset / len) : 0.0;
+    };
     const Eigen::Vector3d across(e.across[0], e.across[1], e.across[2]);
-    const double an = across.norm();
-    const double local = an > 1e-9 ? (na - nb).dot(across / an) : 0.0;
+    const double local = convexity_along(across);
     bool is_concave = !flat && (convexity < -concave_tol || local < -concave_tol) &&
                       (face[a] || face[b]) && !fit_one_plane();
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
@@ -1065,13 +1069,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // boundary continuous for at least continuous_fold_contact of it, the convexity along it is
     // measured where it is continuous (elsewhere the offset is the depth jump, not the fold).
     if (!tiny && contact < c.occlusion_contact) {
-      double along = local;
-      if (c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact) {
-        const Eigen::Vector3d ac(e.across_continuous[0], e.across_continuous[1],
-                                 e.across_continuous[2]);
-        const double acn = ac.norm();
-        along = acn > 1e-9 ? (na - nb).dot(ac / acn) : 0.0;
-      }
+      const double along =
+          c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact
+              ? convexity_along(Eigen::Vector3d(e.across_continuous[0], e.across_continuous[1],
+                                                e.across_continuous[2]))
+              : local;
       if (!(convexity > c.convex_clear && along > c.convex_clear)) continue;
     }
     if (tiny || !is_concave) {
