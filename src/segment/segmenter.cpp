@@ -798,6 +798,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // Chromaticity (r, g over r + g + b, 0..255) of the RGB guide, where bright enough to be
   // stable: growth does not cross a colour edge between two such pixels (an orange plate on a
   // blue box, whose 1.5 cm rim the depth alone does not separate from the box at 1 m).
+  // With growth_chroma_first the growth first claims only the pixels of the claimer's colour:
+  // the band of such pixels between two patches (a yellow plate's side band over a pale blue
+  // box, 0.18 apart, synth:13) goes to the patch of its colour, not half to each.
   std::vector<std::uint16_t> chroma;
   const bool use_colour = c.growth_chroma > 0 && !rgb.empty() && rgb.width() == w && rgb.height() == h;
   constexpr std::uint16_t kDark = 0xffff, kUnknown = 0xfffe;
@@ -819,13 +822,16 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     return chroma[i];
   };
-  int chroma_max = static_cast<int>(c.growth_chroma * 255.0);
+  // The tolerance of the pass (growth_chroma_first, then growth_chroma); dark pixels match any
+  // colour except in the first pass.
+  int chroma_max = 0;
+  bool first_pass = false;
   // chroma[] of a claimed pixel too dark to have a colour becomes its claimer's, so dark
   // pixels (print, shadow) do not bridge two colours.
   auto same_colour = [&](std::size_t i, std::size_t j) {
     if (!use_colour) return true;
     const std::uint16_t a = chroma_of(i), b = chroma_of(j);
-    if (a == kDark || b == kDark) return true;
+    if (a == kDark || b == kDark) return !first_pass;
     return std::abs((a >> 8) - (b >> 8)) + std::abs((a & 0xff) - (b & 0xff)) <= chroma_max;
   };
   {
@@ -847,45 +853,53 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     queue.reserve(n / 4);
     const std::vector<std::uint8_t> none(static_cast<std::size_t>(w), 0);
     std::vector<std::uint8_t> near(static_cast<std::size_t>(w), 0);
-    for (int y = 0; y < h; ++y) {
-      // near[x]: an open pixel left of, right of, above or below (x, y).
-      const std::uint8_t* o = open.data() + at(0, y);
-      const std::uint8_t* up = y > 0 ? o - w : none.data();
-      const std::uint8_t* down = y + 1 < h ? o + w : none.data();
-      for (int x = 1; x + 1 < w; ++x) {
-        near[static_cast<std::size_t>(x)] =
-            static_cast<std::uint8_t>(o[x - 1] | o[x + 1] | up[x] | down[x]);
-      }
-      near[0] = static_cast<std::uint8_t>((w > 1 ? o[1] : 0) | up[0] | down[0]);
-      if (w > 1) {
-        near[static_cast<std::size_t>(w - 1)] =
-            static_cast<std::uint8_t>(o[w - 2] | up[w - 1] | down[w - 1]);
-      }
-      for (int x = 0; x < w; ++x) {
-        if (!near[static_cast<std::size_t>(x)]) continue;
-        const std::size_t i = at(x, y);
-        if (patch[i] == kNone) continue;
-        if ((x > 0 && claimable(i, i - 1)) || (x + 1 < w && claimable(i, i + 1)) ||
-            (y > 0 && claimable(i, i - static_cast<std::size_t>(w))) ||
-            (y + 1 < h && claimable(i, i + static_cast<std::size_t>(w)))) {
-          queue.push_back(static_cast<std::uint32_t>(x) | (static_cast<std::uint32_t>(y) << 16));
+    // Two passes (growth_chroma_first): pixels of the claimer's colour first, then the rest.
+    const bool colour_first = use_colour && c.growth_chroma_first > 0;
+    for (int pass = colour_first ? 0 : 1; pass < 2; ++pass) {
+      first_pass = pass == 0;
+      chroma_max = static_cast<int>((first_pass ? c.growth_chroma_first : c.growth_chroma) * 255.0);
+      queue.clear();
+      for (int y = 0; y < h; ++y) {
+        // near[x]: an open pixel left of, right of, above or below (x, y).
+        const std::uint8_t* o = open.data() + at(0, y);
+        const std::uint8_t* up = y > 0 ? o - w : none.data();
+        const std::uint8_t* down = y + 1 < h ? o + w : none.data();
+        for (int x = 1; x + 1 < w; ++x) {
+          near[static_cast<std::size_t>(x)] =
+              static_cast<std::uint8_t>(o[x - 1] | o[x + 1] | up[x] | down[x]);
+        }
+        near[0] = static_cast<std::uint8_t>((w > 1 ? o[1] : 0) | up[0] | down[0]);
+        if (w > 1) {
+          near[static_cast<std::size_t>(w - 1)] =
+              static_cast<std::uint8_t>(o[w - 2] | up[w - 1] | down[w - 1]);
+        }
+        for (int x = 0; x < w; ++x) {
+          if (!near[static_cast<std::size_t>(x)]) continue;
+          const std::size_t i = at(x, y);
+          if (patch[i] == kNone) continue;
+          if ((x > 0 && claimable(i, i - 1)) || (x + 1 < w && claimable(i, i + 1)) ||
+              (y > 0 && claimable(i, i - static_cast<std::size_t>(w))) ||
+              (y + 1 < h && claimable(i, i + static_cast<std::size_t>(w)))) {
+            queue.push_back(static_cast<std::uint32_t>(x) | (static_cast<std::uint32_t>(y) << 16));
+          }
         }
       }
-    }
-    for (std::size_t q = 0; q < queue.size(); ++q) {
-      const int x = static_cast<int>(queue[q] & 0xffffu);
-      const int y = static_cast<int>(queue[q] >> 16);
-      const std::size_t i = at(x, y);
-      auto grow = [&](std::size_t j, int xx, int yy) {
-        if (!claimable(i, j)) return;
-        patch[j] = patch[i];
-        if (use_colour && chroma_of(j) == kDark) chroma[j] = chroma_of(i);
-        queue.push_back(static_cast<std::uint32_t>(xx) | (static_cast<std::uint32_t>(yy) << 16));
-      };
-      if (x > 0) grow(i - 1, x - 1, y);
-      if (x + 1 < w) grow(i + 1, x + 1, y);
-      if (y > 0) grow(i - static_cast<std::size_t>(w), x, y - 1);
-      if (y + 1 < h) grow(i + static_cast<std::size_t>(w), x, y + 1);
+      for (std::size_t q = 0; q < queue.size(); ++q) {
+        const int x = static_cast<int>(queue[q] & 0xffffu);
+        const int y = static_cast<int>(queue[q] >> 16);
+        const std::size_t i = at(x, y);
+        auto grow = [&](std::size_t j, int xx, int yy) {
+          if (!claimable(i, j)) return;
+          patch[j] = patch[i];
+          open[j] = 0;
+          if (use_colour && chroma_of(j) == kDark) chroma[j] = chroma_of(i);
+          queue.push_back(static_cast<std::uint32_t>(xx) | (static_cast<std::uint32_t>(yy) << 16));
+        };
+        if (x > 0) grow(i - 1, x - 1, y);
+        if (x + 1 < w) grow(i + 1, x + 1, y);
+        if (y > 0) grow(i - static_cast<std::size_t>(w), x, y - 1);
+        if (y + 1 < h) grow(i + static_cast<std::size_t>(w), x, y + 1);
+      }
     }
   }
 
@@ -1068,7 +1082,11 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // Partly discontinuous and not clearly convex: an occlusion boundary, not a fold. Along a
     // boundary continuous for at least continuous_fold_contact of it, the convexity along it is
     // measured where it is continuous (elsewhere the offset is the depth jump, not the fold).
-    if (!tiny && contact < c.occlusion_contact) {
+    // Pieces of one face (parallel, planar, one plane) need only coplanar_contact: an object
+    // seen in front of another is not in its plane.
+    const bool coplanar =
+        c.coplanar_contact > 0 && flat && contact >= c.coplanar_contact && fit_one_plane();
+    if (!tiny && contact < c.occlusion_contact && !coplanar) {
       const double along =
           c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact
               ? convexity_along(Eigen::Vector3d(e.across_continuous[0], e.across_continuous[1],
@@ -1169,7 +1187,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   //     joined when, as wholes or as their patches along the shared boundary, both are planar
   //     (RMS to their own plane below planar_rms + 1.5 sigma_z, at least kGroupPlanePixels), within
   //     flat_angle_deg of each other and fit one plane at group_fold_fit, and the boundary is
-  //     depth-continuous along at least occlusion_contact of it. Largest boundaries first, each
+  //     depth-continuous along at least coplanar_contact of it. Largest boundaries first, each
   //     group at most once a pass, until a pass joins none (docs/SEGMENTATION.md, "Parallel faces
   //     and faces in pieces").
   if (c.group_fold_fit > 0) {
@@ -1181,6 +1199,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       return planar_whole(x) && planar_whole(y) && x.normal().dot(y.normal()) > cos_flat &&
              one_plane(x, y, c.group_fold_fit);
     };
+    const double border_contact = c.coplanar_contact > 0 ? c.coplanar_contact : c.occlusion_contact;
     struct Border {
       std::size_t pairs = 0, continuous = 0;
       std::vector<std::uint32_t> side[2];  ///< patches along it, of the lower and higher group id
@@ -1214,8 +1233,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       };
       std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>> joins;
       for (auto& [key, br] : borders) {
-        if (br.pairs < kGroupMinPairs || static_cast<double>(br.continuous) <
-                                             c.occlusion_contact * static_cast<double>(br.pairs)) {
+        if (br.pairs < kGroupMinPairs ||
+            static_cast<double>(br.continuous) < border_contact * static_cast<double>(br.pairs)) {
           continue;
         }
         const auto ga = static_cast<std::uint32_t>(key >> 32);

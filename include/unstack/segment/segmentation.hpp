@@ -91,7 +91,7 @@ struct SegmenterConfig {
   std::size_t parallel_face_pixels = 100;
   /// Faces in pieces (step 4c, session 15): two adjacent groups, as wholes or as their patches
   /// along the shared boundary planar, parallel and fitting one plane at group_fold_fit instead
-  /// of fold_fit, depth-continuous along occlusion_contact of the boundary, are joined: one face
+  /// of fold_fit, depth-continuous along coplanar_contact of the boundary, are joined: one face
   /// that false folds between its noise patches cut apart. 0 disables.
   double group_fold_fit = 0.9;
   /// A group of strips only (no patch planar_min_width wide) that borders, depth-continuously,
@@ -115,6 +115,13 @@ struct SegmenterConfig {
   /// along 64 % of their boundary (synth:90) meet at what looks like a fold where they touch.
   /// 0 disables (session 16; docs/SEGMENTATION.md, "Folds seen in part and tray floors").
   double continuous_fold_contact = 0.7;
+  /// Two parallel planar patches that fit one plane (fold_fit), and in step 4c two coplanar
+  /// groups, are pieces of one face also where their boundary is depth-continuous along only
+  /// coplanar_contact of it (instead of occlusion_contact; synth:53's and synth:45's box fronts:
+  /// 94 % and 91 %). An object seen in front of another is not in the other's plane. 0:
+  /// occlusion_contact (session 17; docs/SEGMENTATION.md, "Noise pixels by colour first,
+  /// coplanar pieces").
+  double coplanar_contact = 0.9;
   /// A colour edge (two objects, like a concave fold) is not looked for across a clear convex
   /// fold that is depth-continuous along at least occlusion_contact of it (both convexity
   /// measures above convex_clear): that is an edge of one object whose faces differ in colour.
@@ -181,6 +188,12 @@ struct SegmenterConfig {
   /// level is at least growth_chroma_min_level (darker ones have no stable colour). 0 disables.
   double growth_chroma = 0.3;
   int growth_chroma_min_level = 40;
+  /// The growth runs twice: first it claims only pixels whose chromaticity is within
+  /// growth_chroma_first of the claiming pixel's, both with a colour (dark pixels wait), then
+  /// it goes on from every claimed pixel as above. Where two patches compete for noise pixels
+  /// (the thin side band of a plate lying on a box, between the plate's top and the box's),
+  /// the one of the same colour takes them, not the nearer. 0: one pass (session 17).
+  double growth_chroma_first = 0.1;
   /// One object seen on both sides of an occluder (an object standing in front of it): two
   /// object regions joined by at least occluded_min_lines rows or columns on which a gap of
   /// pixels in front of both (the occluder, its shadow) separates them, the surface of each

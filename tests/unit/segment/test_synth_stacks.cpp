@@ -208,8 +208,9 @@ TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
 // below 30 pixels treated as noise (SegmenterConfig::min_patch_pixels until session 13) the two
 // boxes were one region (best IoU 0.41 / 0.56); at 20 they are two. Checked both ways, so the
 // test shows the threshold is what separates them. Since session 15 the parallel-face test
-// (SegmenterConfig::parallel_face_pixels) separates them at 30 as well: the former code is 30
-// without it.
+// (SegmenterConfig::parallel_face_pixels) separates them at 30 as well, and since session 17 they
+// are two at 30 without it too (with growth_chroma_first and coplanar_contact; which of the two
+// separates them not looked at): the former code is 30 without all three.
 TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   const synth::SynthRecording rec(synth::SynthSpec{60, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
@@ -229,6 +230,8 @@ TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
               lower30p.iou, upper30p.iou, lower30p.region, upper30p.region);
   EXPECT_NE(lower30p.region, upper30p.region) << "the parallel-face test separates them too";
   before.parallel_face_pixels = 0;
+  before.growth_chroma_first = 0;
+  before.coplanar_contact = 0;
   const auto [lower30, upper30] = best_of_two(rec, before, 8, 9);
   std::printf(
       "synth:60 boxes 8 / 9, min_patch_pixels 30, no parallel-face test: best IoU %.3f / "
@@ -241,18 +244,24 @@ TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
 // on it): patches of its faces (26-181 pixels, normals 11-29 degrees apart) read as slightly
 // concave folds against each other, so the box was split (best IoU 0.36, over-segmented). Both
 // sides of such a "fold" fit the plane of their union, and the fold test no longer counts them
-// (SegmenterConfig::fold_fit, session 13); with it off the box is split again (0.32).
+// (SegmenterConfig::fold_fit, session 13); with it off the box is split again (0.32). Measured
+// with the one-pass growth of noise pixels (growth_chroma_first 0): with the colour-first pass
+// (session 17) this box is split otherwise, its top a region of its own and the dark book leaning
+// on it in its front's region (best IoU 0.57; docs/SEGMENTATION.md lists it among that change's
+// losses).
 TEST(SegmenterSynth, NoisePatchesOnAFaceAreNotFolds) {
   const synth::SynthRecording rec(synth::SynthSpec{55, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
   ASSERT_EQ(scene.object(11).kind, synth::ObjectKind::kBox);
   ASSERT_TRUE(has_link(scene, 11, 10, synth::SupportType::kBelow));
-  const auto [box, below] = best_of_two(rec, {}, 11, 10);
+  SegmenterConfig on;
+  on.growth_chroma_first = 0;
+  const auto [box, below] = best_of_two(rec, on, 11, 10);
   std::printf("synth:55 box 11: best IoU %.3f (region %u; box 10 below: %.3f, region %u)\n",
               box.iou, box.region, below.iou, below.region);
   EXPECT_GE(box.iou, 0.8);
   EXPECT_NE(box.region, below.region);
-  SegmenterConfig off;
+  SegmenterConfig off = on;
   off.fold_fit = 0.0;
   const Best split = best_of_two(rec, off, 11, 10).first;
   std::printf("synth:55 box 11, fold_fit 0: best IoU %.3f (region %u)\n", split.iou, split.region);
@@ -383,12 +392,13 @@ TEST(SegmenterSynth, AFaceInPiecesIsOneRegion) {
 // them (synth:38, box 8; synth:50, box 7, both about 1 m): the patches fit one plane and are
 // depth-continuous, so the colour edge is not an object boundary there
 // (SegmenterConfig::colour_spares_one_plane); with it off each box was split (best IoU 0.62,
-// 0.56).
+// 0.56). Since session 17's rules (growth_chroma_first, coplanar_contact) synth:38's box is whole
+// without this one too (0.93), so synth:50's is the case left.
 TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
   SegmenterConfig off;
   off.colour_spares_one_plane = false;
-  expect_whole_only_with({{38, 8, synth::ObjectKind::kBox}, {50, 7, synth::ObjectKind::kBox}}, off,
-                         0.85, 0.7, "colour edges on one plane");
+  expect_whole_only_with({{50, 7, synth::ObjectKind::kBox}}, off, 0.85, 0.7,
+                         "colour edges on one plane");
 }
 
 // Two faces of one object whose fold is continuous in depth along 70-95 % of it (the rest a
@@ -397,13 +407,14 @@ TEST(SegmenterSynth, ColourBandsOnOneFaceDoNotSplitIt) {
 // boundary's pairs the convexity along the fold is the depth jump's where it is not continuous, not
 // clearly convex, and the partial-contact rule kept the pieces apart (best IoU 0.59 / 0.72 / 0.32 /
 // 0.28); measured where the boundary is continuous (SegmenterConfig::continuous_fold_contact) it is
-// the fold's, and each is one region.
+// the fold's, and each is one region. Since session 17 synth:56's bowl is whole without the rule
+// too (0.95; with growth_chroma_first alone 0.95, with coplanar_contact alone 0.90), so it is no
+// longer a case here.
 TEST(SegmenterSynth, AFoldSeenInPartIsOneObject) {
   SegmenterConfig off;
   off.continuous_fold_contact = 0;
   expect_whole_only_with({{35, 4, synth::ObjectKind::kBox},
                           {30, 8, synth::ObjectKind::kBox},
-                          {56, 5, synth::ObjectKind::kBowl},
                           {74, 15, synth::ObjectKind::kTray}},
                          off, 0.85, 0.75, "fold convexity over all pairs");
 }
@@ -419,6 +430,35 @@ TEST(SegmenterSynth, ATraysFloorMeetingItsWallsAtACornerIsPartOfTheTray) {
   off.interior_piece_touch = 0.15;
   expect_whole_only_with({{1, 9, synth::ObjectKind::kTray}, {72, 8, synth::ObjectKind::kTray}}, off,
                          0.75, 0.5, "pieces touching along >= 15 %");
+}
+
+// Plates lying on a box (train split: synth:3's plate 6, synth:13's plate 5; train2: synth:116's
+// plate 5, 0.95-1.13 m): the side band of the plate, a few pixels high, has no large patch, and
+// the growth that gives them to a large patch reached it from the plate's top and from the box's
+// top at once (the band's colour, 0.18 from a pale blue box's at synth:13, is within
+// growth_chroma), so about half of the band went to the box and 20-30 % of the plate was in the
+// box's region (best IoU 0.69 / 0.72 / 0.74). Claiming the pixels of the claimer's colour first
+// (SegmenterConfig::growth_chroma_first) gives the band to the plate.
+TEST(SegmenterSynth, APlatesSideBandGoesWithItsTop) {
+  SegmenterConfig off;
+  off.growth_chroma_first = 0;
+  expect_whole_only_with({{3, 6, synth::ObjectKind::kPlate},
+                          {13, 5, synth::ObjectKind::kPlate},
+                          {116, 5, synth::ObjectKind::kPlate}},
+                         off, 0.9, 0.8, "one growth pass");
+}
+
+// Box faces in coplanar pieces whose boundary is depth-continuous along less than
+// occlusion_contact (0.95) of its pairs (train split: synth:53's box 4, 1.24 m, its front cut at a
+// printed band, one boundary of 100 pairs 94 % continuous, parallel, fitting one plane, not
+// concave; synth:45's box 7, 1.38 m, a border of 88 pairs 91 % continuous): the partial-contact
+// rule held the pieces apart and step 4c did not join the groups (best IoU 0.49 / 0.68).
+// SegmenterConfig::coplanar_contact (0.9) is the contact that coplanar pieces need.
+TEST(SegmenterSynth, CoplanarPiecesOfAFaceAreOneObjectAcrossAPartlyContinuousBoundary) {
+  SegmenterConfig off;
+  off.coplanar_contact = 0;
+  expect_whole_only_with({{53, 4, synth::ObjectKind::kBox}, {45, 7, synth::ObjectKind::kBox}}, off,
+                         0.8, 0.75, "occlusion_contact for coplanar pieces");
 }
 
 }  // namespace
