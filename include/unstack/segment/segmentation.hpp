@@ -118,7 +118,7 @@ struct SegmenterConfig {
   /// Two parallel planar patches that fit one plane (fold_fit), and in step 4c two coplanar
   /// groups, are pieces of one face also where their boundary is depth-continuous along only
   /// coplanar_contact of it (instead of occlusion_contact; synth:53's and synth:45's box fronts:
-  /// 94 % and 91 %). An object seen in front of another is not in the other's plane. 0:
+  /// 94 % and 92 %). An object seen in front of another is not in the other's plane. 0:
   /// occlusion_contact (session 17; docs/SEGMENTATION.md, "Noise pixels by colour first,
   /// coplanar pieces").
   double coplanar_contact = 0.9;

@@ -433,11 +433,11 @@ TEST(SegmenterSynth, ATraysFloorMeetingItsWallsAtACornerIsPartOfTheTray) {
 }
 
 // Plates lying on a box (train split: synth:3's plate 6, synth:13's plate 5; train2: synth:116's
-// plate 5, 0.95-1.13 m): the side band of the plate, a few pixels high, has no large patch, and
-// the growth that gives them to a large patch reached it from the plate's top and from the box's
-// top at once (the band's colour, 0.18 from a pale blue box's at synth:13, is within
-// growth_chroma), so about half of the band went to the box and 20-30 % of the plate was in the
-// box's region (best IoU 0.69 / 0.72 / 0.74). Claiming the pixels of the claimer's colour first
+// plate 5, 0.95-1.13 m): 24-29 % of each plate was in the box's region (best IoU 0.69 / 0.72 /
+// 0.74). Looked at on synth:13: the plate's side band, 9 rows high, has no large patch; the growth
+// that gives such pixels to a large patch reached it from the plate's top and from the box's top
+// at once (the band's colour, 0.18 from the pale blue box's, is within growth_chroma), and about
+// half of the band went to the box. Claiming the pixels of the claimer's colour first
 // (SegmenterConfig::growth_chroma_first) gives the band to the plate.
 TEST(SegmenterSynth, APlatesSideBandGoesWithItsTop) {
   SegmenterConfig off;
@@ -451,9 +451,9 @@ TEST(SegmenterSynth, APlatesSideBandGoesWithItsTop) {
 // Box faces in coplanar pieces whose boundary is depth-continuous along less than
 // occlusion_contact (0.95) of its pairs (train split: synth:53's box 4, 1.24 m, its front cut at a
 // printed band, one boundary of 100 pairs 94 % continuous, parallel, fitting one plane, not
-// concave; synth:45's box 7, 1.38 m, a border of 88 pairs 91 % continuous): the partial-contact
-// rule held the pieces apart and step 4c did not join the groups (best IoU 0.49 / 0.68).
-// SegmenterConfig::coplanar_contact (0.9) is the contact that coplanar pieces need.
+// concave; synth:45's box 7, 1.38 m, a border of 88 pairs 92 % continuous, its largest edge 84 %):
+// the partial-contact rule held the pieces apart and step 4c did not join the groups (best IoU 0.49
+// / 0.68). SegmenterConfig::coplanar_contact (0.9) is the contact that coplanar pieces need.
 TEST(SegmenterSynth, CoplanarPiecesOfAFaceAreOneObjectAcrossAPartlyContinuousBoundary) {
   SegmenterConfig off;
   off.coplanar_contact = 0;
