@@ -972,6 +972,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   //    depth-continuous), concave (never inside one object), or neither.
   const auto colour_edge = static_cast<float>(kColourEdge);
   const double cos_flat = std::cos(c.flat_angle_deg * kPi / 180.0);
+  // The contact coplanar pieces need (step 4's partial-contact rule and step 4c); 0 in the
+  // config: occlusion_contact, as for any other boundary.
+  const double coplanar_contact = c.coplanar_contact > 0 ? c.coplanar_contact : c.occlusion_contact;
   const double concave_tol = std::sin(c.concave_tolerance_deg * kPi / 180.0);
   struct Candidate {
     std::uint32_t a, b;
@@ -1084,9 +1087,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // measured where it is continuous (elsewhere the offset is the depth jump, not the fold).
     // Pieces of one face (parallel, planar, one plane) need only coplanar_contact: an object
     // seen in front of another is not in its plane.
-    const bool coplanar =
-        c.coplanar_contact > 0 && flat && contact >= c.coplanar_contact && fit_one_plane();
-    if (!tiny && contact < c.occlusion_contact && !coplanar) {
+    if (!tiny && contact < c.occlusion_contact &&
+        !(flat && contact >= coplanar_contact && fit_one_plane())) {
       const double along =
           c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact
               ? convexity_along(Eigen::Vector3d(e.across_continuous[0], e.across_continuous[1],
@@ -1199,7 +1201,6 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       return planar_whole(x) && planar_whole(y) && x.normal().dot(y.normal()) > cos_flat &&
              one_plane(x, y, c.group_fold_fit);
     };
-    const double border_contact = c.coplanar_contact > 0 ? c.coplanar_contact : c.occlusion_contact;
     struct Border {
       std::size_t pairs = 0, continuous = 0;
       std::vector<std::uint32_t> side[2];  ///< patches along it, of the lower and higher group id
@@ -1234,7 +1235,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>> joins;
       for (auto& [key, br] : borders) {
         if (br.pairs < kGroupMinPairs ||
-            static_cast<double>(br.continuous) < border_contact * static_cast<double>(br.pairs)) {
+            static_cast<double>(br.continuous) < coplanar_contact * static_cast<double>(br.pairs)) {
           continue;
         }
         const auto ga = static_cast<std::uint32_t>(key >> 32);
