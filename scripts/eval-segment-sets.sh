@@ -5,9 +5,10 @@
 # Ours only (no PCL pipelines); one summary line per set: mean best IoU / IoU >= .5 / IoU >= .8 /
 # over / under, and the object count.
 #
-#   scripts/eval-segment-sets.sh [--out DIR] [--set NAME=VALUE ...]
+#   scripts/eval-segment-sets.sh [--out DIR] [--set NAME=VALUE ...] [--edge-model FILE|none]
 #
-# --set is passed to every `unstack eval-segment` run (a segmenter parameter override); the JSON
+# --set and --edge-model are passed to every `unstack eval-segment` run (a segmenter parameter
+# override; the learned edge veto's model, none: the rules alone); the JSON
 # of each run is written to DIR (default out/eval-segment-sets). Needs a Release build (build/)
 # and ../shared/data/real/osd-learn beside the checkout (the OSD line is skipped without it).
 set -euo pipefail
@@ -26,8 +27,13 @@ while (($#)); do
       extra+=(--set "$2")
       shift 2
       ;;
+    --edge-model)
+      [[ $# -ge 2 ]] || { echo "eval-segment-sets: --edge-model needs FILE or none" >&2; exit 2; }
+      extra+=(--edge-model "$2")
+      shift 2
+      ;;
     -h | --help)
-      sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+      sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
       exit 0
       ;;
     *)

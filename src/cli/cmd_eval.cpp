@@ -660,7 +660,9 @@ int run_eval(const EvalCliOptions& o) {
   }
   std::map<std::string, Cell> cells;  // "dataset|regions"
   const Calibration calib = Calibration::nyu_default();
-  const Segmenter segmenter(calib);
+  SegmenterConfig seg_config;
+  seg_config.edge_model = edge_model_option({}, o.models);
+  const Segmenter segmenter(calib, seg_config);
   // Synthetic split.
   const std::vector<std::uint64_t> seeds = split_seeds(o.split, o.seeds);
   std::size_t total = seeds.size() * o.kinds.size(), done = 0;
@@ -707,7 +709,7 @@ int run_eval(const EvalCliOptions& o) {
     }
     const auto truths = plan::load_osd_support_dir(o.support_truth);
     auto rec = open_recording(o.osd);
-    const Segmenter osd_segmenter(rec->info().calibration);
+    const Segmenter osd_segmenter(rec->info().calibration, seg_config);
     Progress p2("eval osd", rec->size());
     for (std::size_t i = 0; i < rec->size(); ++i) {
       if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);

@@ -35,6 +35,7 @@ struct EvalOptions {
   std::string json;
   std::string filter = to_string(DepthStageConfig{}.filter);
   std::vector<std::string> set;  ///< NAME=VALUE overrides of SegmenterConfig
+  std::string edge_model;        ///< --edge-model: empty = the committed model, "none" = rules
 };
 
 /// Applies "name=value" to the numeric SegmenterConfig fields (for parameter studies).
@@ -79,6 +80,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"interior_width_slack", &c.interior_width_slack},
                                       {"occluded_max_gap", &c.occluded_max_gap},
                                       {"occluded_angle_deg", &c.occluded_angle_deg},
+                                      {"edge_same", &c.edge_same},
+                                      {"edge_different", &c.edge_different},
                                       {"sigma_colour", &c.depth.sigma_colour},
                                       {"dt_sigma_space", &c.depth.dt_sigma_space},
                                       {"dt_sigma_colour", &c.depth.dt_sigma_colour},
@@ -227,6 +230,7 @@ int run_eval(const EvalOptions& o) {
     locations.push_back(recs.back()->info().location);
     total += o.frames.empty() ? recs.back()->size() : o.frames.size();
   }
+  const auto edge_model = edge_model_option(o.edge_model);
   install_interrupt_handlers();
   Progress progress("eval-segment", total);
   std::size_t done = 0;
@@ -236,6 +240,7 @@ int run_eval(const EvalOptions& o) {
     SegmenterConfig config;
     config.depth.filter = parse_depth_filter(o.filter);
     for (const std::string& kv : o.set) apply_setting(config, kv);
+    config.edge_model = edge_model;
     const Segmenter segmenter(rec.info().calibration, config);
     const DepthStage raw_stage(rec.info().calibration, DepthStageConfig{DepthFilter::kNone});
     std::vector<std::size_t> frames = o.frames;
@@ -361,6 +366,9 @@ const bool eval_segment_registered = register_command(
        app.add_option("--depth-filter", o->filter,
                       "Depth stage filter: none, box, joint-bilateral, guided, fgs, domain-transform (default)");
        app.add_option("--set", o->set, "NAME=VALUE segmenter parameter override (repeatable)");
+       app.add_option("--edge-model", o->edge_model,
+                      "Learned edge veto (default config/models/edges.yml.gz, or "
+                      "$UNSTACK_MODELS/edges.yml.gz; none: the rules alone)");
        return [o] { return run_eval(*o); };
      }});
 

@@ -168,6 +168,7 @@ int run_plan(const PlanCliOptions& o) {
   fs::create_directories(o.out);
   SegmenterConfig config;
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
+  config.edge_model = edge_model_option({}, o.models);
   const Segmenter segmenter(rec->info().calibration, config);
   plan::PlanOptions popt;
   popt.inference = o.all_pairs ? plan::Inference::kAllPairs : plan::Inference::kHierarchical;

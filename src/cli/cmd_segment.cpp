@@ -24,6 +24,7 @@ struct SegmentOptions {
   std::string filter;  ///< empty: the depth stage's default (the pipeline's)
   std::size_t max_frames = 0;
   std::string structure_model;  ///< empty = the default model
+  std::string edge_model;       ///< empty = the committed model, "none" = the rules alone
   bool no_structure = false;
 };
 
@@ -38,6 +39,7 @@ int run_segment(const SegmentOptions& o) {
   fs::create_directories(o.out);
   SegmenterConfig config;
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
+  config.edge_model = edge_model_option(o.edge_model);
   const Segmenter segmenter(rec->info().calibration, config);
   install_interrupt_handlers();
   const std::size_t total = o.max_frames ? std::min(o.max_frames, rec->size()) : rec->size();
@@ -85,6 +87,9 @@ UNSTACK_COMMAND(segment, "Segment frames into planes and objects (labels, overla
                   app.add_option("--structure-model", o->structure_model,
                                  "Structure-class model (default config/models/structure.yml, "
                                  "or $UNSTACK_MODELS/structure.yml)");
+                  app.add_option("--edge-model", o->edge_model,
+                                 "Learned edge veto (default config/models/edges.yml.gz, or "
+                                 "$UNSTACK_MODELS/edges.yml.gz; none: the rules alone)");
                   app.add_flag("--no-structure", o->no_structure,
                                "Do not classify regions (no structure_class in N.json)");
                   return [o] { return run_segment(*o); };

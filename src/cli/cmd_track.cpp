@@ -33,7 +33,9 @@ int run_track(const TrackOptions& o) {
   target::TargetTracker tracker(spec, config,
                                 o.templates.empty() ? target::default_templates_dir() : o.templates);
   auto rec = open_source(o.source);
-  const Segmenter segmenter(rec->info().calibration);
+  SegmenterConfig seg_config;
+  seg_config.edge_model = edge_model_option({});
+  const Segmenter segmenter(rec->info().calibration, seg_config);
   std::ofstream file;
   if (!o.out.empty()) {
     file.open(o.out);

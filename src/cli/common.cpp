@@ -1,16 +1,18 @@
 #include "cli/common.hpp"
 
-#include <chrono>
-#include <csignal>
-#include <algorithm>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
 #include "cli/command.hpp"
 #include "unstack/core/calibration.hpp"
+#include "unstack/segment/edge_model.hpp"
 
 namespace unstack::cli {
 
@@ -30,6 +32,13 @@ void add_source_options(CLI::App& app, SourceOptions& o) {
   app.add_option("--calibration", o.calibration,
                  "Calibration YAML replacing the source's own (config/calibration/*.yaml)")
       ->check(CLI::ExistingFile);
+}
+
+std::shared_ptr<const EdgeModel> edge_model_option(const std::string& value,
+                                                   const std::string& models_dir) {
+  if (value == "none") return nullptr;
+  if (value.empty()) return load_edge_model(models_dir);
+  return EdgeModel::load(value);
 }
 
 std::unique_ptr<Recording> open_source(const SourceOptions& o) {

@@ -12,6 +12,7 @@
 
 #include "unstack/core/error.hpp"
 #include "unstack/io/source.hpp"
+#include "unstack/segment/edge_model.hpp"
 
 namespace unstack::cli {
 
@@ -37,6 +38,12 @@ struct SourceOptions {
 /// Adds the SOURCE positional and --calibration to `app`.
 void add_source_options(CLI::App& app, SourceOptions& options);
 std::unique_ptr<Recording> open_source(const SourceOptions& options);
+
+/// The segmenter's edge model for an --edge-model value: empty = edges.yml.gz in `models_dir`
+/// (empty: config/models or $UNSTACK_MODELS), "none" = the rules alone (null), else a file.
+/// Throws InputError naming the file when it is missing or unreadable.
+std::shared_ptr<const EdgeModel> edge_model_option(const std::string& value,
+                                                   const std::string& models_dir = {});
 
 /// Installs SIGINT / SIGTERM handlers that set the flag returned by interrupted().
 void install_interrupt_handlers();

@@ -102,6 +102,25 @@ struct PatchStats {
   }
 };
 
+/// The larger of two point sets' RMS distances to the plane of their union (from the sums:
+/// n'C n + (n.(m - m_union))^2 for a set of mean m and scatter C). The larger of the two, not the
+/// union's RMS: that one is dominated by the larger set, so a small set off its plane would
+/// still fit.
+double one_plane_rms(const PatchStats& sa, const PatchStats& sb) {
+  const double na = static_cast<double>(sa.pixels), nb = static_cast<double>(sb.pixels);
+  const Eigen::Vector3d mu = (sa.sum_p + sb.sum_p) / (na + nb);
+  const Eigen::Matrix3d cu = (sa.sum_pp + sb.sum_pp) / (na + nb) - mu * mu.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cu);
+  const Eigen::Vector3d nu = es.eigenvectors().col(0);
+  auto mean_sq = [&](const PatchStats& st, double pixels) {
+    const Eigen::Vector3d m = st.sum_p / pixels;
+    const Eigen::Matrix3d cov = st.sum_pp / pixels - m * m.transpose();
+    const double off = nu.dot(m - mu);
+    return nu.dot(cov * nu) + off * off;
+  };
+  return std::sqrt(std::max(0.0, std::max(mean_sq(sa, na), mean_sq(sb, nb))));
+}
+
 struct Edge {
   std::size_t pairs = 0;       ///< neighbouring pixel pairs across the boundary
   std::size_t continuous = 0;  ///< of which depth-continuous
@@ -541,7 +560,7 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
 
 namespace {
 Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
-                          std::size_t frame_valid_pixels);
+                          std::size_t frame_valid_pixels, EdgeSamples* samples = nullptr);
 }  // namespace
 
 Segmenter::Segmenter(const Calibration& calibration, SegmenterConfig config)
@@ -556,12 +575,21 @@ Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& rgb) 
   return segment_core(config_, d, rgb, 0);
 }
 
+EdgeSamples Segmenter::edge_samples(const Frame& frame) const {
+  const DepthStageResult d = depth_.process(frame);
+  EdgeSamples samples;
+  samples.width = d.cloud.width();
+  samples.height = d.cloud.height();
+  (void)segment_core(config_, d, frame.rgb() ? *frame.rgb() : RgbImage{}, 0, &samples);
+  return samples;
+}
+
 namespace {
 
 /// The segmentation of one depth stage result. `frame_valid_pixels` (when nonzero) is the valid
 /// pixel count of the whole frame when `d` is a crop of it, for the plane_share test.
 Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
-                          std::size_t frame_valid_pixels) {
+                          std::size_t frame_valid_pixels, EdgeSamples* samples) {
   const int w = d.cloud.width(), h = d.cloud.height();
   const std::size_t n = d.cloud.size();
   const Point3f* P = d.cloud.data();
@@ -982,30 +1010,37 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   };
   std::vector<Candidate> merges;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> concave;
+  // Each edge's verdict by the rules: concave (never inside one object) and whether its contact
+  // allows a merge; the learned veto (edge_model) may overturn the first before the verdicts
+  // become the concave list and the merge candidates.
+  struct Verdict {
+    std::uint32_t a, b;
+    bool tiny, concave, contact_ok;
+    double strength;
+  };
+  std::vector<Verdict> verdicts;
+  verdicts.reserve(edges.size());
+  // The veto and its training samples read these measures of every edge between two patches of
+  // min_patch_pixels or more (EdgeFeatures, in edge_model.hpp's order), one per such verdict.
+  const bool learned = c.edge_model != nullptr || samples != nullptr;
+  std::vector<EdgeFeatures> features;
+  std::vector<double> rms_ratio(learned ? np : 0, -1.0);  // a patch's RMS / plane_tolerance
+  auto rms_ratio_of = [&](std::uint32_t p) {
+    if (rms_ratio[p] < 0) {
+      rms_ratio[p] =
+          std::sqrt(stats[p].scatter_eigenvalues()(0)) / plane_tolerance(stats[p].centroid().z());
+    }
+    return rms_ratio[p];
+  };
   // Two planar patches that both fit the plane of their union are pieces of one face, not the
   // two sides of a fold: a face cut into patches by noise (synth:55's box: 26-181 pixels,
   // normals 11-29 degrees apart) reads as slightly concave there. The test: the larger of the two
-  // patches' RMS distances to the union's plane (from the sums: n'C n + (n.(m - m_union))^2
-  // for a patch of mean m and scatter C) below fold_fit x (planar_rms + 1.5 sigma_z). The
-  // larger of the two, not the union's RMS: that one is dominated by the larger patch, so a
-  // small patch off its plane would still fit. `fit` is fold_fit for patches, group_fold_fit for
-  // the groups of step 4c.
+  // patches' RMS distances to the union's plane (one_plane_rms) below fold_fit x (planar_rms +
+  // 1.5 sigma_z). `fit` is fold_fit for patches, group_fold_fit for the groups of step 4c.
   auto one_plane = [&](const PatchStats& sa, const PatchStats& sb, double fit) {
     if (fit <= 0) return false;
-    const double na = static_cast<double>(sa.pixels), nb = static_cast<double>(sb.pixels);
-    const Eigen::Vector3d mu = (sa.sum_p + sb.sum_p) / (na + nb);
-    const Eigen::Matrix3d cu = (sa.sum_pp + sb.sum_pp) / (na + nb) - mu * mu.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cu);
-    const Eigen::Vector3d nu = es.eigenvectors().col(0);
-    auto mean_sq = [&](const PatchStats& st, double pixels) {
-      const Eigen::Vector3d m = st.sum_p / pixels;
-      const Eigen::Matrix3d cov = st.sum_pp / pixels - m * m.transpose();
-      const double off = nu.dot(m - mu);
-      return nu.dot(cov * nu) + off * off;
-    };
-    const double rms = std::sqrt(std::max(0.0, std::max(mean_sq(sa, na), mean_sq(sb, nb))));
     const double z = std::min(sa.centroid().z(), sb.centroid().z());
-    return rms < fit * plane_tolerance(z);
+    return one_plane_rms(sa, sb) < fit * plane_tolerance(z);
   };
   for (const auto& [key, e] : edges) {
     const auto a = static_cast<std::uint32_t>(key >> 32);
@@ -1044,10 +1079,12 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     // Two parallel planar patches offset along their normal meet at a step (a book lying on a
     // box, a box on a wider box, a lower box beside a higher one): the step between them is the
     // boundary of two objects, like a concave fold.
+    double step_ratio = 0;  // the step over its threshold (a feature of the learned veto)
     if (flat && planar[a] && planar[b] && e.pairs > 0) {
       const Eigen::Vector3d nm = (na + nb).normalized();
       const double step = std::abs(nm.dot(across)) / static_cast<double>(e.pairs);
       const double z = std::min(sa.centroid().z(), sb.centroid().z());
+      step_ratio = step / (c.step_height + kinect_sigma_z(z));
       if (step > c.step_height + kinect_sigma_z(z)) is_concave = true;
     }
     // Two parallel faces that do not fit one plane by the same test are two surfaces too, also
@@ -1080,27 +1117,72 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
           c.colour_spares_one_plane && flat && contact >= c.occlusion_contact && fit_one_plane();
       if (dc > colour_edge && !clear_fold && !one_face) is_concave = true;
     }
-    if (is_concave && !tiny) concave.emplace_back(a, b);
-    if (e.continuous < 2 || contact < c.min_contact) continue;
+    const Eigen::Vector3d across_continuous(e.across_continuous[0], e.across_continuous[1],
+                                            e.across_continuous[2]);
+    if (learned && !tiny) {
+      float dc = -1.0f;
+      if (e.coloured >= 10) {
+        const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
+        dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
+      }
+      const double z = std::min(sa.centroid().z(), sb.centroid().z());
+      const auto pairs = static_cast<double>(e.pairs);
+      const auto small = static_cast<double>(std::min(sa.pixels, sb.pixels));
+      const auto large = static_cast<double>(std::max(sa.pixels, sb.pixels));
+      const double angle = std::acos(std::clamp(na.dot(nb), -1.0, 1.0)) * 180.0 / kPi;
+      features.push_back(
+          {static_cast<float>(angle), static_cast<float>(pairs), static_cast<float>(contact),
+           static_cast<float>(convexity), static_cast<float>(local),
+           static_cast<float>(convexity_along(across_continuous)), flat ? 1.0f : 0.0f,
+           fit_one_plane() ? 1.0f : 0.0f,
+           static_cast<float>(one_plane_rms(sa, sb) / plane_tolerance(z)),
+           static_cast<float>(rms_ratio_of(a)), static_cast<float>(rms_ratio_of(b)),
+           static_cast<float>(step_ratio), dc, static_cast<float>(z),
+           static_cast<float>(planar[a] + planar[b]), static_cast<float>(face[a] + face[b]),
+           static_cast<float>(static_cast<double>(e.coloured) / std::max(1.0, pairs)),
+           static_cast<float>(std::log(small)), static_cast<float>(std::log(large))});
+    }
+    bool contact_ok = e.continuous >= 2 && contact >= c.min_contact;
     // Partly discontinuous and not clearly convex: an occlusion boundary, not a fold. Along a
     // boundary continuous for at least continuous_fold_contact of it, the convexity along it is
     // measured where it is continuous (elsewhere the offset is the depth jump, not the fold).
     // Pieces of one face (parallel, planar, one plane) need only coplanar_contact: an object
     // seen in front of another is not in its plane.
-    if (!tiny && contact < c.occlusion_contact &&
+    if (contact_ok && !tiny && contact < c.occlusion_contact &&
         !(flat && contact >= coplanar_contact && fit_one_plane())) {
-      const double along =
-          c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact
-              ? convexity_along(Eigen::Vector3d(e.across_continuous[0], e.across_continuous[1],
-                                                e.across_continuous[2]))
-              : local;
-      if (!(convexity > c.convex_clear && along > c.convex_clear)) continue;
+      const double along = c.continuous_fold_contact > 0 && contact >= c.continuous_fold_contact
+                               ? convexity_along(across_continuous)
+                               : local;
+      if (!(convexity > c.convex_clear && along > c.convex_clear)) contact_ok = false;
     }
-    if (tiny || !is_concave) {
-      // Tiny patches (crease bands, noise) attach first, then strong contacts.
-      const double strength = (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous);
-      merges.push_back({a, b, strength});
+    // Tiny patches (crease bands, noise) attach first, then strong contacts.
+    verdicts.push_back({a, b, tiny, is_concave, contact_ok,
+                        (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous)});
+  }
+  // The learned veto: where the forest is sure the two patches are one object's (above
+  // edge_same) the edge is not concave, and where it is sure they are two objects' (below
+  // edge_different) it is (docs/SEGMENTATION.md, "A learned veto on the edge rules").
+  if (samples != nullptr) {
+    samples->patch.assign(patch.begin(), patch.end());
+    samples->edges.clear();
+    std::size_t k = 0;
+    for (const Verdict& v : verdicts) {
+      if (!v.tiny) samples->edges.push_back({v.a, v.b, features[k++]});
     }
+  }
+  if (c.edge_model != nullptr && !features.empty()) {
+    const std::vector<float> same = c.edge_model->predict(features);
+    std::size_t k = 0;
+    for (Verdict& v : verdicts) {
+      if (v.tiny) continue;
+      const double p = same[k++];
+      if (p > c.edge_same) v.concave = false;
+      if (p < c.edge_different) v.concave = true;
+    }
+  }
+  for (const Verdict& v : verdicts) {
+    if (v.concave && !v.tiny) concave.emplace_back(v.a, v.b);
+    if (v.contact_ok && (v.tiny || !v.concave)) merges.push_back({v.a, v.b, v.strength});
   }
   std::sort(merges.begin(), merges.end(),
             [](const Candidate& x, const Candidate& y) { return x.strength > y.strength; });

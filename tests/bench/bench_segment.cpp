@@ -73,23 +73,38 @@ void BM_Normals(benchmark::State& state) {
 }
 BENCHMARK(BM_Normals)->Unit(benchmark::kMillisecond);
 
-/// Segmentation after the depth stage (the depth stage is not timed here); the second variant
-/// without the join across occluders (docs/SEGMENTATION.md, step 9), for its cost in the same run.
-void BM_SegmentAfterDepth(benchmark::State& state, bool occluded_join) {
-  if (!have(state)) return;
+/// The segmenter as the commands run it: with the committed edge model (config/models/edges.yml.gz;
+/// the library's default config has none).
+SegmenterConfig product() {
   SegmenterConfig config;
-  if (!occluded_join) config.occluded_max_gap = 0.0;
+  config.edge_model = load_edge_model();
+  return config;
+}
+
+enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly };
+
+/// Segmentation after the depth stage (the depth stage is not timed here); the variants without
+/// the join across occluders (docs/SEGMENTATION.md, step 9) and without the edge model (the
+/// rules alone), for their cost in the same run.
+void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
+  if (!have(state)) return;
+  SegmenterConfig config = product();
+  if (v == Variant::kNoOccludedJoin) config.occluded_max_gap = 0.0;
+  if (v == Variant::kRulesOnly) config.edge_model = nullptr;
   const Segmenter seg(data().calib, config);
   const DepthStageResult d = seg.depth_stage().process(*data().frame);
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(d, *data().frame->rgb()));
 }
-BENCHMARK_CAPTURE(BM_SegmentAfterDepth, default, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_occluded_join, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, default, Variant::kProduct)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_occluded_join, Variant::kNoOccludedJoin)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, rules_only, Variant::kRulesOnly)
+    ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.
 void BM_SegmentFull(benchmark::State& state) {
   if (!have(state)) return;
-  const Segmenter seg(data().calib);
+  const Segmenter seg(data().calib, product());
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(*data().frame));
 }
 BENCHMARK(BM_SegmentFull)->Unit(benchmark::kMillisecond);
@@ -108,7 +123,7 @@ void BM_SegmentFullPot(benchmark::State& state) {
     state.SkipWithError("OSD frame absent: learn36.pcd");
     return;
   }
-  const Segmenter seg(pot->first);
+  const Segmenter seg(pot->first, product());
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(pot->second));
 }
 BENCHMARK(BM_SegmentFullPot)->Unit(benchmark::kMillisecond);
@@ -117,7 +132,7 @@ BENCHMARK(BM_SegmentFullPot)->Unit(benchmark::kMillisecond);
 /// dilated by 4), and of an unchanged frame (empty change mask).
 void BM_SegmentIncremental(benchmark::State& state, bool one_object) {
   if (!have(state)) return;
-  const Segmenter seg(data().calib);
+  const Segmenter seg(data().calib, product());
   const Frame& f = *data().frame;
   const Segmentation first = seg.segment(f);
   const int w = first.labels.width(), h = first.labels.height();

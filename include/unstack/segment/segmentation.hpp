@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "unstack/core/frame.hpp"
 #include "unstack/core/image.hpp"
 #include "unstack/depth/depth_stage.hpp"
+#include "unstack/segment/edge_model.hpp"
 
 namespace unstack {
 
@@ -214,6 +216,27 @@ struct SegmenterConfig {
   int incremental_margin = 8;
   int incremental_context = 16;
   double incremental_max_share = 0.5;
+  /// The learned veto on step 4's edge rules (session 18; docs/SEGMENTATION.md, "A learned veto
+  /// on the edge rules"): for every edge between two patches of min_patch_pixels or more the
+  /// forest gives P(one object); above edge_same the edge is not concave whatever the rules
+  /// said, below edge_different it is. Null: the rules alone (the library's default; the
+  /// commands load config/models/edges.yml.gz, load_edge_model()).
+  std::shared_ptr<const EdgeModel> edge_model;
+  double edge_same = 0.95;
+  double edge_different = 0.05;
+};
+
+/// Step 4's measures of the edges between patches, for training the edge model: the patch of
+/// every pixel after the noise-pixel growth (UINT32_MAX: none; RGB grid) and, for each edge
+/// between two patches of min_patch_pixels or more, the two patch ids and the features.
+struct EdgeSamples {
+  struct Edge {
+    std::uint32_t a = 0, b = 0;
+    EdgeFeatures features{};
+  };
+  int width = 0, height = 0;
+  std::vector<std::uint32_t> patch;
+  std::vector<Edge> edges;
 };
 
 /// The segmentation stage. segment() is const and keeps no state: share one instance freely.
@@ -225,6 +248,8 @@ class Segmenter {
   [[nodiscard]] Segmentation segment(const Frame& frame) const;
   /// Segments the output of the depth stage.
   [[nodiscard]] Segmentation segment(const DepthStageResult& depth, const RgbImage& rgb) const;
+  /// The edge measures of segment(frame) (the edge model's training samples).
+  [[nodiscard]] EdgeSamples edge_samples(const Frame& frame) const;
 
   /// Re-segments after a change. `changed` is nonzero where the scene changed (RGB grid). An
   /// empty mask returns `previous`. Otherwise only a window around the change's bounding box

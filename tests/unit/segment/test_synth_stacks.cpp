@@ -6,9 +6,11 @@
 // IoU 0.19 / 0.12 for the plates, 0.44 / 0.54 for the boxes).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <initializer_list>
 #include <map>
 #include <optional>
+#include <set>
 #include <utility>
 
 #include "unstack/segment/segmentation.hpp"
@@ -64,15 +66,17 @@ Best best_of(const synth::SynthRecording& rec, const SegmenterConfig& config, st
   return best_of_two(rec, config, id, id).first;
 }
 
-/// Object `id` of synth:SEED (mixed, frame 0) segmented with the defaults and with `off`: its
-/// best regions, or nothing when the object is not of `kind` (not the scene the test assumes).
+/// Object `id` of synth:SEED (mixed, frame 0) segmented with `on` (the defaults) and with `off`:
+/// its best regions, or nothing when the object is not of `kind` (not the scene the test
+/// assumes).
 std::optional<std::pair<Best, Best>> with_and_without(std::uint64_t seed, int id,
                                                       synth::ObjectKind kind,
-                                                      const SegmenterConfig& off) {
+                                                      const SegmenterConfig& off,
+                                                      const SegmenterConfig& on = {}) {
   const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
   if (rec.sequence().at(0).object(id).kind != kind) return std::nullopt;
   const auto obj = static_cast<std::uint16_t>(id);
-  return std::pair{best_of(rec, {}, obj), best_of(rec, off, obj)};
+  return std::pair{best_of(rec, on, obj), best_of(rec, off, obj)};
 }
 
 /// One object of a synth:SEED scene (mixed, frame 0) that a rule keeps whole.
@@ -82,12 +86,14 @@ struct WholeCase {
   synth::ObjectKind kind;
 };
 
-/// Each case's object has best IoU >= on_min with the defaults and < off_max with `off` (the
-/// rule switched off, `off_label` in the printed figures), so the rule is what keeps it whole.
+/// Each case's object has best IoU >= on_min with `on` (the defaults) and < off_max with `off`
+/// (the rule switched off, `off_label` in the printed figures), so the rule is what keeps it
+/// whole.
 void expect_whole_only_with(std::initializer_list<WholeCase> cases, const SegmenterConfig& off,
-                            double on_min, double off_max, const char* off_label) {
+                            double on_min, double off_max, const char* off_label,
+                            const SegmenterConfig& on = {}) {
   for (const WholeCase& k : cases) {
-    const auto r = with_and_without(k.seed, k.id, k.kind, off);
+    const auto r = with_and_without(k.seed, k.id, k.kind, off, on);
     ASSERT_TRUE(r.has_value()) << "synth:" << k.seed << " object " << k.id << ": another kind";
     const auto& [on, no] = *r;
     std::printf("synth:%llu object %d: best IoU %.3f, %s: %.3f\n",
@@ -459,6 +465,59 @@ TEST(SegmenterSynth, CoplanarPiecesOfAFaceAreOneObjectAcrossAPartlyContinuousBou
   off.coplanar_contact = 0;
   expect_whole_only_with({{53, 4, synth::ObjectKind::kBox}, {45, 7, synth::ObjectKind::kBox}}, off,
                          0.8, 0.75, "occlusion_contact for coplanar pieces");
+}
+
+// The learned veto on the edge rules (SegmenterConfig::edge_model, the committed
+// config/models/edges.yml.gz, trained on synth:1001 ... 1600, none of these scenes): synth:11's
+// box 5 (a mergeable edge between its two largest pieces refused for a concave conflict),
+// synth:47's book 15 (a concave fold between noise patches of its face) and synth:64's bowl 8 are
+// split by the rules alone (best IoU 0.66 / 0.49 / 0.23) and whole with the model (0.92 / 0.90 /
+// 0.94), because the forest is sure (P > edge_same) the concave edges between their pieces lie
+// inside one object.
+TEST(SegmenterSynth, TheEdgeModelKeepsWholeWhatTheRulesSplit) {
+  SegmenterConfig with_model;
+  with_model.edge_model = load_edge_model();
+  expect_whole_only_with({{11, 5, synth::ObjectKind::kBox},
+                          {47, 15, synth::ObjectKind::kBook},
+                          {64, 8, synth::ObjectKind::kBowl}},
+                         {}, 0.85, 0.7, "the rules alone", with_model);
+}
+
+// Thresholds the forest never crosses leave every verdict the rules' own: the veto's plumbing
+// (features, one batch prediction, the verdicts' order) changes nothing by itself.
+TEST(SegmenterSynth, AnEdgeModelThatIsNeverSureChangesNothing) {
+  const synth::SynthRecording rec(synth::SynthSpec{11, synth::SceneKind::kMixed, 1});
+  SegmenterConfig never;
+  never.edge_model = load_edge_model();
+  never.edge_same = 2.0;
+  never.edge_different = -1.0;
+  const Segmentation rules = Segmenter(rec.info().calibration).segment(rec.frame(0));
+  const Segmentation vetoed = Segmenter(rec.info().calibration, never).segment(rec.frame(0));
+  ASSERT_EQ(rules.labels.size(), vetoed.labels.size());
+  EXPECT_TRUE(std::equal(rules.labels.data(), rules.labels.data() + rules.labels.size(),
+                         vetoed.labels.data()));
+  // And the model does change this scene at its thresholds (the test above).
+  SegmenterConfig with_model;
+  with_model.edge_model = load_edge_model();
+  const Segmentation learned = Segmenter(rec.info().calibration, with_model).segment(rec.frame(0));
+  EXPECT_FALSE(std::equal(rules.labels.data(), rules.labels.data() + rules.labels.size(),
+                          learned.labels.data()));
+}
+
+// The training samples: a patch for every pixel of the RGB grid, and for every edge two patch
+// ids that occur in it.
+TEST(SegmenterSynth, EdgeSamplesNameThePatchesOfTheFrame) {
+  const synth::SynthRecording rec(synth::SynthSpec{11, synth::SceneKind::kMixed, 1});
+  const EdgeSamples s = Segmenter(rec.info().calibration).edge_samples(rec.frame(0));
+  ASSERT_EQ(s.patch.size(), static_cast<std::size_t>(s.width) * static_cast<std::size_t>(s.height));
+  ASSERT_GT(s.edges.size(), 50u);
+  std::set<std::uint32_t> seen(s.patch.begin(), s.patch.end());
+  for (const EdgeSamples::Edge& e : s.edges) {
+    EXPECT_TRUE(seen.count(e.a) && seen.count(e.b)) << e.a << " " << e.b;
+    EXPECT_NE(e.a, e.b);
+    EXPECT_GE(e.features[2], 0.0f);  // contact
+    EXPECT_LE(e.features[2], 1.0f);
+  }
 }
 
 }  // namespace
