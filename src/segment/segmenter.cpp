@@ -1159,9 +1159,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     verdicts.push_back({a, b, tiny, is_concave, contact_ok,
                         (tiny ? 1e9 : 0.0) + static_cast<double>(e.continuous)});
   }
-  // The learned veto: where the forest is sure the two patches are one object's (above
-  // edge_same) the edge is not concave, and where it is sure they are two objects' (below
-  // edge_different) it is (docs/SEGMENTATION.md, "A learned veto on the edge rules").
+  // The training samples (Segmenter::edge_samples): the patches and the measures, before any
+  // veto.
   if (samples != nullptr) {
     samples->patch.assign(patch.begin(), patch.end());
     samples->edges.clear();
@@ -1170,6 +1169,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       if (!v.tiny) samples->edges.push_back({v.a, v.b, features[k++]});
     }
   }
+  // The learned veto: where the forest is sure the two patches are one object's (above
+  // edge_same) the edge is not concave, and where it is sure they are two objects' (below
+  // edge_different) it is (docs/SEGMENTATION.md, "A learned veto on the edge rules").
   if (c.edge_model != nullptr && !features.empty()) {
     const std::vector<float> same = c.edge_model->predict(features);
     std::size_t k = 0;
