@@ -1169,9 +1169,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       if (!v.tiny) samples->edges.push_back({v.a, v.b, features[k++]});
     }
   }
-  // The learned veto: where the forest is sure the two patches are one object's (above
-  // edge_same) the edge is not concave, and where it is sure they are two objects' (below
-  // edge_different) it is (docs/SEGMENTATION.md, "A learned veto on the edge rules").
+  // The learned veto: where the forest finds the two patches one object's (P above edge_same)
+  // the edge is not concave, and where it finds them two objects' (P below edge_different) it
+  // is (docs/SEGMENTATION.md, "A learned veto on the edge rules").
   if (c.edge_model != nullptr && !features.empty()) {
     const std::vector<float> same = c.edge_model->predict(features);
     std::size_t k = 0;

@@ -102,12 +102,15 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, rules_only, Variant::kRulesOnly)
     ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.
-void BM_SegmentFull(benchmark::State& state) {
+void BM_SegmentFull(benchmark::State& state, bool model) {
   if (!have(state)) return;
-  const Segmenter seg(data().calib, product());
+  SegmenterConfig config = product();
+  if (!model) config.edge_model = nullptr;
+  const Segmenter seg(data().calib, config);
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(*data().frame));
 }
-BENCHMARK(BM_SegmentFull)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentFull, default, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentFull, rules_only, false)->Unit(benchmark::kMillisecond);
 
 /// The same on learn36 (a pot with handles seen over its rim, a bowl, a tin): the frame where the
 /// container test runs on an interior in pieces (docs/SEGMENTATION.md, step 7).

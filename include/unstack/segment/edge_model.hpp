@@ -2,7 +2,7 @@
 // the edge rules", session 18): a random forest (OpenCV ml, regression on 0 / 1) that reads the
 // measures step 4 already computes for an edge between two patches and gives the probability that
 // both patches are one object's. The segmenter overrides its hand-written edge rules only where
-// the forest is sure (SegmenterConfig::edge_same, edge_different).
+// the forest leans far enough one way (SegmenterConfig::edge_same, edge_different).
 #pragma once
 
 #include <array>

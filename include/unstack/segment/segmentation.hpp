@@ -223,7 +223,7 @@ struct SegmenterConfig {
   /// commands load config/models/edges.yml.gz, load_edge_model()).
   std::shared_ptr<const EdgeModel> edge_model;
   double edge_same = 0.95;
-  double edge_different = 0.05;
+  double edge_different = 0.3;
 };
 
 /// Step 4's measures of the edges between patches, for training the edge model: the patch of

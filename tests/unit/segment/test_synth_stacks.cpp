@@ -472,7 +472,7 @@ TEST(SegmenterSynth, CoplanarPiecesOfAFaceAreOneObjectAcrossAPartlyContinuousBou
 // box 5 (a mergeable edge between its two largest pieces refused for a concave conflict),
 // synth:47's book 15 (a concave fold between noise patches of its face) and synth:64's bowl 8 are
 // split by the rules alone (best IoU 0.66 / 0.49 / 0.23) and whole with the model (0.92 / 0.90 /
-// 0.94), because the forest is sure (P > edge_same) the concave edges between their pieces lie
+// 0.94), because the forest finds (P > edge_same) the concave edges between their pieces lie
 // inside one object.
 TEST(SegmenterSynth, TheEdgeModelKeepsWholeWhatTheRulesSplit) {
   SegmenterConfig with_model;
