@@ -165,10 +165,10 @@ int run_plan(const PlanCliOptions& o) {
   if (o.classifier == "learned" || o.classifier == "fused") {
     network = classify::LearnedSupportModel::load(classify::model_in(o.models, classify::default_support_model()));
   }
-  fs::create_directories(o.out);
   SegmenterConfig config;
+  config.edge_model = edge_model_option({}, o.models);  // the segmenter's
+  fs::create_directories(o.out);
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
-  config.edge_model = edge_model_option({}, o.models);
   const Segmenter segmenter(rec->info().calibration, config);
   plan::PlanOptions popt;
   popt.inference = o.all_pairs ? plan::Inference::kAllPairs : plan::Inference::kHierarchical;

@@ -35,11 +35,11 @@ int run_segment(const SegmentOptions& o) {
                                                         ? classify::default_structure_model()
                                                         : fs::path(o.structure_model));
   }
+  SegmenterConfig config;
+  config.edge_model = edge_model_option(o.edge_model);  // before any output, like the models above
   auto rec = open_source(o.source);
   fs::create_directories(o.out);
-  SegmenterConfig config;
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
-  config.edge_model = edge_model_option(o.edge_model);
   const Segmenter segmenter(rec->info().calibration, config);
   install_interrupt_handlers();
   const std::size_t total = o.max_frames ? std::min(o.max_frames, rec->size()) : rec->size();

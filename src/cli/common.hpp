@@ -41,7 +41,7 @@ std::unique_ptr<Recording> open_source(const SourceOptions& options);
 
 /// The segmenter's edge model for an --edge-model value: empty = edges.yml.gz in `models_dir`
 /// (empty: config/models or $UNSTACK_MODELS), "none" = the rules alone (null), else a file.
-/// Throws InputError naming the file when it is missing or unreadable.
+/// Throws ConfigError naming the file when it is missing or unreadable.
 std::shared_ptr<const EdgeModel> edge_model_option(const std::string& value,
                                                    const std::string& models_dir = {});
 

@@ -50,21 +50,22 @@ cv::Mat to_mat(const std::vector<EdgeFeatures>& rows) {
 
 std::shared_ptr<const EdgeModel> EdgeModel::load(const std::filesystem::path& file) {
   if (!std::filesystem::exists(file)) {
-    throw InputError(file.string(), "edge model not found (train one: unstack train-edges)");
+    throw ConfigError(file.string(), "", "edge model not found (train one: unstack train-edges)");
   }
   cv::Ptr<cv::ml::RTrees> forest;
   try {
     forest = cv::ml::RTrees::load(file.string());
   } catch (const cv::Exception& e) {
-    throw InputError(file.string(), std::string("edge model unreadable: ") + e.what());
+    throw ConfigError(file.string(), "", std::string("edge model unreadable: ") + e.what());
   }
   if (forest.empty() || !forest->isTrained()) {
-    throw InputError(file.string(), "edge model unreadable: not a trained OpenCV RTrees model");
+    throw ConfigError(file.string(), "",
+                      "edge model unreadable: not a trained OpenCV RTrees model");
   }
   if (forest->getVarCount() != static_cast<int>(kEdgeFeatures)) {
-    throw InputError(file.string(), "edge model reads " + std::to_string(forest->getVarCount()) +
-                                        " features, this build computes " +
-                                        std::to_string(kEdgeFeatures));
+    throw ConfigError(file.string(), "",
+                      "edge model reads " + std::to_string(forest->getVarCount()) +
+                          " features, this build computes " + std::to_string(kEdgeFeatures));
   }
   auto impl = std::make_shared<Impl>();
   impl->forest = forest;

@@ -18,7 +18,8 @@ namespace unstack {
 inline constexpr std::size_t kEdgeFeatures = 19;
 using EdgeFeatures = std::array<float, kEdgeFeatures>;
 
-/// The features' names (for reports and the model file's check).
+/// The features' names, in order (documentation; the model file does not store them, only their
+/// count, which load() checks).
 [[nodiscard]] const std::array<const char*, kEdgeFeatures>& edge_feature_names();
 
 /// Random-forest settings for training.
@@ -30,8 +31,8 @@ struct EdgeModelTraining {
 
 class EdgeModel {
  public:
-  /// Loads a model written by save(). Throws InputError naming the file when it cannot be read
-  /// or was trained on another feature set.
+  /// Loads a model written by save(). Throws ConfigError naming the file (like the other model
+  /// files) when it is missing, cannot be read or has another number of features.
   [[nodiscard]] static std::shared_ptr<const EdgeModel> load(const std::filesystem::path& file);
   /// Trains on features with labels 1 (one object) and 0 (two objects). Deterministic for the
   /// same samples (OpenCV's fixed RNG state). Throws std::invalid_argument on empty or
@@ -56,7 +57,7 @@ class EdgeModel {
 
 /// The committed model: `edges.yml.gz` in `models_dir`, or when that is empty in
 /// $UNSTACK_MODELS, else config/models of the source tree. Loaded once per path and shared.
-/// Throws InputError naming the file when it is missing or unreadable.
+/// Throws ConfigError naming the file when it is missing or unreadable.
 [[nodiscard]] std::shared_ptr<const EdgeModel> load_edge_model(
     const std::filesystem::path& models_dir = {});
 

@@ -1,6 +1,7 @@
 // The learned edge veto's model (unstack/segment/edge_model.hpp) and `unstack train-edges`.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <random>
 
@@ -59,13 +60,13 @@ TEST(EdgeModel, OneClassOrNoSamplesAreRefused) {
   EXPECT_THROW((void)EdgeModel::train(f, std::vector<std::uint8_t>(3, 1)), std::invalid_argument);
 }
 
-TEST(EdgeModel, AMissingOrUnreadableFileIsAnInputErrorNamingIt) {
+TEST(EdgeModel, AMissingOrUnreadableFileIsAConfigErrorNamingIt) {
   testing::TempDir dir;
   const auto missing = dir / "missing.yml.gz";
   try {
     (void)EdgeModel::load(missing);
     FAIL() << "no throw";
-  } catch (const InputError& e) {
+  } catch (const ConfigError& e) {
     EXPECT_EQ(e.path(), missing.string());
   }
   const auto junk = dir / "junk.yml";
@@ -73,7 +74,7 @@ TEST(EdgeModel, AMissingOrUnreadableFileIsAnInputErrorNamingIt) {
   try {
     (void)EdgeModel::load(junk);
     FAIL() << "no throw";
-  } catch (const InputError& e) {
+  } catch (const ConfigError& e) {
     EXPECT_EQ(e.path(), junk.string());
   }
 }
@@ -102,13 +103,14 @@ TEST(CmdTrainEdges, WritesAModelTheSegmentCommandReads) {
   EXPECT_EQ(seg.exit_code, 0) << seg.output;
 }
 
-TEST(CmdTrainEdges, AMissingEdgeModelIsBadInputNamingTheFile) {
+TEST(CmdTrainEdges, AMissingEdgeModelIsABadConfigNamingTheFile) {
   testing::TempDir dir;
   const auto missing = (dir / "nope.yml.gz").string();
   const auto r = testing::run_unstack("segment synth:1 --out " + (dir / "seg").string() +
                                       " --no-structure --edge-model " + missing);
-  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_EQ(r.exit_code, 4) << r.output;  // like a missing structure.yml
   EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "seg")) << "output written before the model loaded";
   const auto bad = testing::run_unstack("train-edges --scenes 0");
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
 }
