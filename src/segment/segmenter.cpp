@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #if defined(__SSE2__)
@@ -985,11 +986,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // (step 4c), and scaled by fold_fit / group_fold_fit for two of them (one_plane below).
   auto plane_tolerance = [&](double z) { return c.planar_rms + 1.5 * kinect_sigma_z(z); };
   std::vector<std::uint8_t> planar(np, 0), face(np, 0), wide(np, 0);
+  // A patch's RMS distance to its plane over plane_tolerance (a feature of the learned veto).
+  std::vector<double> rms_ratio(np, 0.0);
   for (std::uint32_t p = 0; p < np; ++p) {
     const PatchStats& st = stats[p];
     if (st.pixels < c.min_patch_pixels) continue;
     const Eigen::Vector3d ev = st.scatter_eigenvalues();
-    planar[p] = std::sqrt(ev(0)) < plane_tolerance(st.centroid().z()) ? 1 : 0;
+    const double rms = std::sqrt(ev(0)), tolerance = plane_tolerance(st.centroid().z());
+    planar[p] = rms < tolerance ? 1 : 0;
+    rms_ratio[p] = rms / tolerance;
     const double width =
         ev(2) > 0.0 ? std::sqrt(static_cast<double>(st.pixels) * std::sqrt(ev(1) / ev(2))) : 0.0;
     wide[p] = width >= c.planar_min_width ? 1 : 0;
@@ -1024,23 +1029,15 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   // min_patch_pixels or more (EdgeFeatures, in edge_model.hpp's order), one per such verdict.
   const bool learned = c.edge_model != nullptr || samples != nullptr;
   std::vector<EdgeFeatures> features;
-  std::vector<double> rms_ratio(learned ? np : 0, -1.0);  // a patch's RMS / plane_tolerance
-  auto rms_ratio_of = [&](std::uint32_t p) {
-    if (rms_ratio[p] < 0) {
-      rms_ratio[p] =
-          std::sqrt(stats[p].scatter_eigenvalues()(0)) / plane_tolerance(stats[p].centroid().z());
-    }
-    return rms_ratio[p];
-  };
   // Two planar patches that both fit the plane of their union are pieces of one face, not the
   // two sides of a fold: a face cut into patches by noise (synth:55's box: 26-181 pixels,
   // normals 11-29 degrees apart) reads as slightly concave there. The test: the larger of the two
   // patches' RMS distances to the union's plane (one_plane_rms) below fold_fit x (planar_rms +
   // 1.5 sigma_z). `fit` is fold_fit for patches, group_fold_fit for the groups of step 4c.
+  auto fits_at = [&](double rms, double z, double fit) { return rms < fit * plane_tolerance(z); };
   auto one_plane = [&](const PatchStats& sa, const PatchStats& sb, double fit) {
-    if (fit <= 0) return false;
-    const double z = std::min(sa.centroid().z(), sb.centroid().z());
-    return one_plane_rms(sa, sb) < fit * plane_tolerance(z);
+    return fit > 0 &&
+           fits_at(one_plane_rms(sa, sb), std::min(sa.centroid().z(), sb.centroid().z()), fit);
   };
   for (const auto& [key, e] : edges) {
     const auto a = static_cast<std::uint32_t>(key >> 32);
@@ -1055,11 +1052,24 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const double dn = dcen.norm();
     const double convexity = dn > 1e-9 ? (na - nb).dot(dcen / dn) : 0.0;
     const bool flat = na.dot(nb) > cos_flat;
+    // The union's RMS (one_plane_rms) at most once per edge: the fold_fit test and the learned
+    // veto's features both read it.
+    const double z_near = std::min(sa.centroid().z(), sb.centroid().z());
+    std::optional<double> union_rms;
+    auto rms_of_union = [&] {
+      if (!union_rms) union_rms = one_plane_rms(sa, sb);
+      return *union_rms;
+    };
     // Whether the two planar patches fit one plane (fold_fit), computed at most once per edge:
     // the fold, parallel-face and colour tests below each ask.
     int fits = -1;
     auto fit_one_plane = [&] {
-      if (fits < 0) fits = planar[a] && planar[b] && one_plane(sa, sb, c.fold_fit) ? 1 : 0;
+      if (fits < 0) {
+        fits =
+            planar[a] && planar[b] && c.fold_fit > 0 && fits_at(rms_of_union(), z_near, c.fold_fit)
+                ? 1
+                : 0;
+      }
       return fits == 1;
     };
     // A concave fold separates objects only when one side is planar (a box face, a table, a
@@ -1083,9 +1093,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     if (flat && planar[a] && planar[b] && e.pairs > 0) {
       const Eigen::Vector3d nm = (na + nb).normalized();
       const double step = std::abs(nm.dot(across)) / static_cast<double>(e.pairs);
-      const double z = std::min(sa.centroid().z(), sb.centroid().z());
-      step_ratio = step / (c.step_height + kinect_sigma_z(z));
-      if (step > c.step_height + kinect_sigma_z(z)) is_concave = true;
+      const double threshold = c.step_height + kinect_sigma_z(z_near);
+      step_ratio = step / threshold;
+      if (step > threshold) is_concave = true;
     }
     // Two parallel faces that do not fit one plane by the same test are two surfaces too, also
     // where the step along the boundary is below step_height: flush stacked fronts a few
@@ -1096,13 +1106,18 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         !fit_one_plane()) {
       is_concave = true;
     }
+    // The mean chromaticities' difference (L1) across the boundary, over the pairs where both
+    // pixels have a colour; -1 below 10 such pairs.
+    float dc = -1.0f;
+    if (e.coloured >= 10) {
+      const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
+      dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
+    }
     // A colour edge: the mean chromaticities on either side of the boundary (pairs where both
     // pixels have a colour, at least half of them) differ by more than colour_edge (L1): two
     // objects, like a concave fold (a yellow book leaning on a purple box at 1.4 m, where the
     // faces fragment and the folds are not found).
     if (colour_edge > 0 && e.coloured >= 10 && 2 * e.coloured >= e.pairs) {
-      const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
-      const float dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
       // Not across a clear convex fold, depth-continuous along at least occlusion_contact of it
       // (both convexity measures above convex_clear): that is an edge of one object whose faces
       // differ in colour (a printed box's front and side, a can's label and lid); two objects
@@ -1120,12 +1135,6 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     const Eigen::Vector3d across_continuous(e.across_continuous[0], e.across_continuous[1],
                                             e.across_continuous[2]);
     if (learned && !tiny) {
-      float dc = -1.0f;
-      if (e.coloured >= 10) {
-        const float m = 1.0f / (255.0f * static_cast<float>(e.coloured));
-        dc = std::abs(e.chroma[0] - e.chroma[2]) * m + std::abs(e.chroma[1] - e.chroma[3]) * m;
-      }
-      const double z = std::min(sa.centroid().z(), sb.centroid().z());
       const auto pairs = static_cast<double>(e.pairs);
       const auto small = static_cast<double>(std::min(sa.pixels, sb.pixels));
       const auto large = static_cast<double>(std::max(sa.pixels, sb.pixels));
@@ -1135,9 +1144,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
            static_cast<float>(convexity), static_cast<float>(local),
            static_cast<float>(convexity_along(across_continuous)), flat ? 1.0f : 0.0f,
            fit_one_plane() ? 1.0f : 0.0f,
-           static_cast<float>(one_plane_rms(sa, sb) / plane_tolerance(z)),
-           static_cast<float>(rms_ratio_of(a)), static_cast<float>(rms_ratio_of(b)),
-           static_cast<float>(step_ratio), dc, static_cast<float>(z),
+           static_cast<float>(rms_of_union() / plane_tolerance(z_near)),
+           static_cast<float>(rms_ratio[a]), static_cast<float>(rms_ratio[b]),
+           static_cast<float>(step_ratio), dc, static_cast<float>(z_near),
            static_cast<float>(planar[a] + planar[b]), static_cast<float>(face[a] + face[b]),
            static_cast<float>(static_cast<double>(e.coloured) / std::max(1.0, pairs)),
            static_cast<float>(std::log(small)), static_cast<float>(std::log(large))});
