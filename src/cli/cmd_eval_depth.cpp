@@ -44,6 +44,7 @@ struct EvalDepthOptions {
   std::string system = "toolbox";
   double cg_tolerance = ColorizationConfig{}.cg_tolerance;
   int cg_max_iterations = ColorizationConfig{}.cg_max_iterations;
+  int speckle_passes = DepthStageConfig{}.speckle_passes;
   std::string json;
   std::string dump;
 };
@@ -330,11 +331,13 @@ int run_eval_depth(const EvalDepthOptions& o) {
     const ExactRenderer exact_renderer(calib);
     const DisparityConverter converter(calib.disparity);
     const DepthRegistrar registrar(calib);
-    const DepthStage default_stage(calib);
+    DepthStageConfig default_config;
+    default_config.speckle_passes = o.speckle_passes;
+    const DepthStage default_stage(calib, default_config);
     std::map<std::string, std::unique_ptr<DepthStage>> stages;
     for (const std::string& m : methods) {
       if (m == kColorization) continue;
-      DepthStageConfig c;
+      DepthStageConfig c = default_config;
       c.filter = parse_depth_filter(m);
       stages[m] = std::make_unique<DepthStage>(calib, c);
     }
@@ -474,6 +477,11 @@ const bool eval_depth_registered = register_command(
        app.add_option("--cg-max-iterations", o->cg_max_iterations,
                       "Conjugate gradient: iterations before giving up (exit 1)")
            ->check(CLI::PositiveNumber);
+       app.add_option("--speckle-passes", o->speckle_passes,
+                      "Passes of the depth stage's speckle rule, every method and the hole-rt "
+                      "region's default stage (default " +
+                          std::to_string(DepthStageConfig{}.speckle_passes) + ")")
+           ->check(CLI::Range(1, 8));
        app.add_option("--json", o->json, "Write the figures as JSON to this file");
        app.add_option("--dump", o->dump,
                       "Write SEED_FRAME_{rgb,input,exact,METHOD}.ppm to this existing directory "

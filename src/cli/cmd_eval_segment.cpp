@@ -114,6 +114,11 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.depth.dt_iterations = static_cast<int>(v);
   } else if (k == "speckle_radius") {
     c.depth.speckle_radius = static_cast<int>(v);
+  } else if (k == "speckle_passes") {
+    c.depth.speckle_passes = static_cast<int>(v);
+  } else if (k == "speckle_sparse") {
+    c.depth.speckle_sparse = v;
+
   } else if (k == "fill_radius") {
     c.depth.fill_radius = static_cast<int>(v);
   } else if (k == "normal_radius") {
@@ -192,6 +197,13 @@ nlohmann::json per_object_json(const std::vector<ObjectScore>& scores, const Lab
     if (const auto it = cats.find(os.object); it != cats.end()) o["categories"] = it->second;
     if (const auto it = z.find(os.object); it != z.end() && it->second.second > 0) {
       o["mean_depth"] = it->second.first / static_cast<double>(it->second.second);
+    }
+    if (depth.size() == truth.size()) {
+      // The share of the object's pixels the depth stage gives a depth (after filling): an
+      // object mostly without depth (outside the depth camera's view, IR-dark) has no region.
+      const auto it = z.find(os.object);
+      const std::size_t n = it == z.end() ? 0 : it->second.second;
+      o["depth_share"] = os.pixels ? static_cast<double>(n) / static_cast<double>(os.pixels) : 0.0;
     }
     out.push_back(std::move(o));
   }

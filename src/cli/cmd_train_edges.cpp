@@ -27,6 +27,11 @@ struct TrainEdgesOptions {
   std::uint64_t first = 1001;
   std::size_t scenes = 480;
   double purity = 0.7;
+  /// The depth stage's speckle passes behind the training scenes: 1, the stage the committed
+  /// model was trained behind (session 18); the segmenter runs 2 since session 19, and a model
+  /// trained behind those was no better (docs/SEGMENTATION.md, "IR-dark surfaces: a second
+  /// speckle pass").
+  int speckle_passes = 1;
   EdgeModelTraining forest;
 };
 
@@ -81,7 +86,9 @@ int run_train_edges(const TrainEdgesOptions& o) {
     const synth::SynthRecording rec(spec);
     const Frame frame = rec.frame(0);
     if (!frame.labels()) throw InputError("synth:" + std::to_string(seed), "no labels");
-    const Segmenter segmenter(rec.info().calibration);  // the rules alone
+    SegmenterConfig config;  // the rules alone
+    config.depth.speckle_passes = o.speckle_passes;
+    const Segmenter segmenter(rec.info().calibration, config);
     label_edges(segmenter.edge_samples(frame), *frame.labels(), o.purity, features, same);
     if (done == 0) first = seed;
     last = seed;
@@ -140,6 +147,11 @@ const bool train_edges_registered = register_command(
                       "Minimum samples in a node to split it")
            ->capture_default_str()
            ->check(CLI::PositiveNumber);
+       app.add_option("--speckle-passes", o->speckle_passes,
+                      "Speckle passes of the depth stage behind the training scenes (1: the "
+                      "stage the committed model was trained behind; the segmenter runs 2)")
+           ->capture_default_str()
+           ->check(CLI::Range(1, 8));
        return [o] { return run_train_edges(*o); };
      }});
 

@@ -54,6 +54,7 @@ struct Scratch {
   std::vector<std::uint32_t> ia, im, fd, ca, cm;
   std::vector<std::uint8_t> diff;
   std::vector<std::uint64_t> valid_bits, quadrant_bits;  // SpeckleQuadrants
+  std::vector<std::uint8_t> speckle_near;  // the further speckle passes: holes to test again
 };
 Scratch& scratch() {
   thread_local Scratch s;
@@ -630,6 +631,37 @@ void window_stats(const float* depth, int w, int x, int y, int r, float& lo, flo
   }
 }
 
+/// The speckle rule's test read directly off a window (the further passes, which visit few
+/// holes): whether each of its four quadrants (as SpeckleQuadrants) holds a depth, and the
+/// depths' range, sum and count. False within r of the frame's border.
+bool window_quadrants_stats(const float* depth, int w, int h, int x, int y, int r, float& lo,
+                            float& hi, double& sum, int& count) {
+  if (x - r < 0 || y - r < 0 || x + r >= w || y + r >= h) return false;
+  lo = std::numeric_limits<float>::max();
+  hi = 0.0f;
+  sum = 0.0;
+  count = 0;
+  bool q[4] = {false, false, false, false};
+  for (int dy = -r; dy <= r; ++dy) {
+    const float* p =
+        depth + static_cast<std::size_t>(y + dy) * static_cast<std::size_t>(w) + (x - r);
+    for (int k = 0; k <= 2 * r; ++k) {
+      const float z = p[k];
+      if (!(z > 0.0f)) continue;
+      const int dx = k - r;
+      if (dx > 0 && dy >= 0) q[0] = true;
+      if (dx <= 0 && dy > 0) q[1] = true;
+      if (dx < 0 && dy <= 0) q[2] = true;
+      if (dx >= 0 && dy < 0) q[3] = true;
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+      sum += static_cast<double>(z);
+      ++count;
+    }
+  }
+  return q[0] && q[1] && q[2] && q[3];
+}
+
 UNSTACK_VECTOR_CLONES void fixed_depths(const float* depth, std::size_t n, std::uint32_t* out) {
   for (std::size_t i = 0; i < n; ++i) out[i] = fixed_depth(depth[i]);
 }
@@ -766,6 +798,15 @@ DepthStage::DepthStage(const Calibration& calibration, DepthStageConfig config)
   if (config_.speckle_radius < 0 || config_.speckle_radius > 7) {
     throw ConfigError("DepthStageConfig", "speckle_radius",
                       "must be 0 (off) to 7, not " + std::to_string(config_.speckle_radius));
+  }
+  if (config_.speckle_passes < 1 || config_.speckle_passes > 8) {
+    throw ConfigError("DepthStageConfig", "speckle_passes",
+                      "must be 1 to 8, not " + std::to_string(config_.speckle_passes));
+  }
+  if (!(config_.speckle_sparse > 0.0 && config_.speckle_sparse <= 1.0)) {
+    throw ConfigError(
+        "DepthStageConfig", "speckle_sparse",
+        "must be above 0 and at most 1, not " + std::to_string(config_.speckle_sparse));
   }
 }
 
@@ -943,24 +984,84 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
   // Holes left in speckle (an IR-dark surface returns a scattered half of its pixels; a wider
   // window holds another surface too): filled when every quadrant of the small speckle window
   // holds a measured pixel and their depths span less than the spread limit. The value is the
-  // guided estimate when it lies within their range, else their mean. Only raw depths are read,
-  // so the order of the holes does not matter.
+  // guided estimate when it lies within their range, else their mean. The first pass reads only
+  // raw depths, so the order of the holes does not matter.
   const int speckle_r = config_.speckle_radius;
-  std::optional<SpeckleQuadrants> quadrants;
-  if (!local.empty()) quadrants.emplace(d, w, h, speckle_r, s);
-  for (const std::uint32_t i : local) {
-    const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
-    if (!quadrants->all(x, y)) continue;
-    float lo = 0, hi = 0;
-    double sum = 0;
-    int count = 0;
-    window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);
+  auto speckle_value = [&](std::size_t i, float lo, float hi, double sum, int count) {
     const float wsum = gm[i];
     const float est = wsum > 1e-6f ? ga[i] / wsum : 0.0f;
-    const float fill = (est >= lo && est <= hi) ? est : static_cast<float>(sum / count);
-    if (narrow(hi - lo, fill)) {
+    return (est >= lo && est <= hi) ? est : static_cast<float>(sum / count);
+  };
+  std::vector<std::uint32_t> newly;  // the holes the last pass filled
+  if (!local.empty()) {
+    const SpeckleQuadrants quadrants(d, w, h, speckle_r, s);
+    std::size_t kept = 0;
+    for (const std::uint32_t i : local) {
+      const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
+      if (quadrants.all(x, y)) {
+        float lo = 0, hi = 0;
+        double sum = 0;
+        int count = 0;
+        window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);
+        const float fill = speckle_value(i, lo, hi, sum, count);
+        if (narrow(hi - lo, fill)) {
+          res[i] = fill;
+          fm[i] = 1;
+          newly.push_back(i);
+          continue;
+        }
+      }
+      local[kept++] = i;
+    }
+    local.resize(kept);
+  }
+  // Further passes (speckle_passes): the same test on the depths the pass before left, measured
+  // and filled, for the holes that pass filled a pixel near (within the window) and whose window
+  // is sparse in the raw depth (below speckle_sparse measured): an IR-dark surface that returned
+  // a fifth of its pixels fills in as its quadrants do, and the holes of a dense surface (dark
+  // print) stay as one pass left them (filled there, the false folds split boxes). Only holes
+  // near a new fill can change, so a frame without speckle (the holes along an unmeasured
+  // border: ten thousand or more) costs almost nothing more. The fills of a pass are written
+  // after it, so within a pass the order of the holes still does not matter.
+  std::vector<std::pair<std::uint32_t, float>> fills;
+  std::vector<std::uint8_t>& near = s.speckle_near;
+  for (int pass = 1; pass < config_.speckle_passes && !newly.empty() && !local.empty(); ++pass) {
+    near.assign(n, 0);
+    for (const std::uint32_t j : newly) {
+      // A filled hole lies at least speckle_r inside the frame (the quadrant test).
+      for (int dy = -speckle_r; dy <= speckle_r; ++dy) {
+        std::uint8_t* row = near.data() + static_cast<std::ptrdiff_t>(j) + dy * w;
+        std::fill(row - speckle_r, row + speckle_r + 1, std::uint8_t{1});
+      }
+    }
+    fills.clear();
+    std::size_t kept = 0;
+    for (const std::uint32_t i : local) {
+      const int x = static_cast<int>(i % W), y = static_cast<int>(i / W);
+      // Near a new fill and inside the frame by the window's radius (the quadrant test).
+      if (near[i] && x >= speckle_r && y >= speckle_r && x + speckle_r < w && y + speckle_r < h) {
+        float lo = 0, hi = 0;
+        double sum = 0;
+        int count = 0;
+        window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);  // the raw depths
+        const bool sparse =
+            count < config_.speckle_sparse * (2 * speckle_r + 1) * (2 * speckle_r + 1);
+        if (sparse && window_quadrants_stats(res, w, h, x, y, speckle_r, lo, hi, sum, count)) {
+          const float fill = speckle_value(i, lo, hi, sum, count);
+          if (narrow(hi - lo, fill)) {
+            fills.emplace_back(i, fill);
+            continue;
+          }
+        }
+      }
+      local[kept++] = i;
+    }
+    local.resize(kept);
+    newly.clear();
+    for (const auto& [i, fill] : fills) {
       res[i] = fill;
       fm[i] = 1;
+      newly.push_back(i);
     }
   }
   if (filled) *filled = MaskImage(w, h, std::move(fill_mask));

@@ -7,7 +7,9 @@
 #include <optional>
 #include <utility>
 
+#include "unstack/geometry/depth.hpp"
 #include "unstack/io/recordings.hpp"
+#include "unstack/io/source.hpp"
 #include "unstack/segment/pcl_baselines.hpp"
 #include "unstack/segment/segmentation.hpp"
 
@@ -65,6 +67,34 @@ void BM_DepthStage(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(stage.process(*data().frame));
 }
 BENCHMARK(BM_DepthStage)->Unit(benchmark::kMillisecond);
+
+/// The same with one speckle pass (speckle_passes 1, the default until session 19).
+void BM_DepthStageOnePass(benchmark::State& state) {
+  if (!have(state)) return;
+  DepthStageConfig c = SegmenterConfig{}.depth;
+  c.speckle_passes = 1;
+  const DepthStage stage(data().calib, c);
+  for (auto _ : state) benchmark::DoNotOptimize(stage.process(*data().frame));
+}
+BENCHMARK(BM_DepthStageOnePass)->Unit(benchmark::kMillisecond);
+
+/// The depth filter on a frame with IR-dark speckle (synth:63: a book and a box returning a fifth
+/// to two fifths of their pixels), one speckle pass against the default: what the further
+/// passes cost where they have work. (learn20, BM_DepthStage, has almost none.)
+void BM_DepthFilterSpeckle(benchmark::State& state, int passes) {
+  static const std::optional<Frame> frame = [] {
+    auto rec = open_recording("synth:63");
+    return rec->next();
+  }();
+  static const Calibration calib = open_recording("synth:63")->info().calibration;
+  DepthStageConfig c = SegmenterConfig{}.depth;
+  if (passes > 0) c.speckle_passes = passes;
+  const DepthStage stage(calib, c);
+  const std::optional<DepthImage> depth = registered_depth(*frame, calib);
+  for (auto _ : state) benchmark::DoNotOptimize(stage.filter(*depth, *frame->rgb()));
+}
+BENCHMARK_CAPTURE(BM_DepthFilterSpeckle, default, 0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DepthFilterSpeckle, one_pass, 1)->Unit(benchmark::kMillisecond);
 
 void BM_Normals(benchmark::State& state) {
   if (!have(state)) return;

@@ -63,6 +63,18 @@ struct DepthStageConfig {
   /// holds a measured pixel and those depths pass the spread test: the scattered dropouts of an
   /// IR-dark surface. 0 disables; at most 7 (the constructor throws ConfigError otherwise).
   int speckle_radius = 2;
+  /// Passes of the speckle rule (session 19). A further pass applies the same test to the
+  /// depths the pass before left, measured and filled, at the holes that pass filled a pixel
+  /// near and whose window holds fewer than speckle_sparse of its pixels measured: an IR-dark
+  /// surface that returns a fifth to a third of its pixels fills in as its quadrants do, while
+  /// the holes of a dense surface (dark print, a cluster of dropouts) stay as one pass leaves
+  /// them. Never past the edge of the data: a hole beyond it has an empty quadrant in every
+  /// pass. 1 to 8 (the constructor throws ConfigError otherwise); 1: one pass, as until
+  /// session 19.
+  int speckle_passes = 2;
+  /// The further passes' density limit: the share of the (2 speckle_radius + 1)^2 window
+  /// measured in the raw depth below which a hole is sparse surface. (0, 1].
+  double speckle_sparse = 0.3;
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
   double smooth_sigmas = 3.0;

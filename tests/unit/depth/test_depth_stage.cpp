@@ -236,6 +236,7 @@ TEST(DepthStage, SpeckleHolesTakeTheMeanOfTheirWindowWhenEveryQuadrantHoldsDepth
   DepthStageConfig c;
   c.filter = DepthFilter::kBox;
   c.radius = c.speckle_radius;
+  c.speckle_passes = 1;  // one pass: the rule on raw depths alone (the next test: more passes)
   const DepthStage stage(Calibration::registered(vga(), "test"), c);
   const DepthImage out = stage.filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
   DepthStageConfig off = c;
@@ -267,6 +268,92 @@ TEST(DepthStage, SpeckleHolesTakeTheMeanOfTheirWindowWhenEveryQuadrantHoldsDepth
   // Both outcomes occur: filled on either side of the step, left empty on it.
   EXPECT_GT(by_speckle, 1000u);
   EXPECT_GT(left, 100u);
+}
+
+// Further speckle passes: a sloped plane that returns a quarter of its pixels, a 10 cm step at
+// x = 200, an unmeasured band. Each pass fills more of the surface, every fill within 1 cm of the
+// plane it lies on (none across the step: the spread test), nothing in the band. The density
+// gate: a further pass fills a hole only when fewer than speckle_sparse of its window's pixels
+// are measured (raw); at 0.04 (none of 25) almost nothing beyond one pass, and only such holes.
+TEST(DepthStage, FurtherSpecklePassesFillASparseSurfaceAndOnlyWhereItIsSparse) {
+  constexpr int w = 640, h = 480, band = 40, step = 200, r = 2;
+  auto truth = [](int x, int y) {
+    return 1.0f + 0.0005f * static_cast<float>(x) + 0.0003f * static_cast<float>(y) +
+           (x >= step ? 0.1f : 0.0f);
+  };
+  std::vector<float> depth(static_cast<std::size_t>(w * h));
+  std::mt19937 rng(19);
+  std::bernoulli_distribution lost(0.75);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      depth[static_cast<std::size_t>(y * w + x)] = (x < band || lost(rng)) ? 0.0f : truth(x, y);
+    }
+  }
+  const std::vector<Rgb8> rgb(static_cast<std::size_t>(w * h), Rgb8{128, 128, 128});
+  auto run = [&](int passes, double sparse) {
+    DepthStageConfig c;
+    c.speckle_radius = r;
+    c.speckle_passes = passes;
+    c.speckle_sparse = sparse;
+    return DepthStage(Calibration::registered(vga(), "test"), c)
+        .filter(DepthImage(w, h, depth), RgbImage(w, h, rgb));
+  };
+  auto measured_around = [&](int x, int y) {
+    int n = 0;
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        n += depth[static_cast<std::size_t>((y + dy) * w + x + dx)] > 0.0f ? 1 : 0;
+      }
+    }
+    return n;
+  };
+  const DepthImage one = run(1, 0.3), two = run(2, 0.3), four = run(4, 0.3), gated = run(4, 0.04);
+  std::size_t holes = 0, filled[3] = {0, 0, 0}, gated_more = 0;
+  const DepthImage* outs[4] = {&one, &two, &four, &gated};
+  for (int y = r; y < h - r; ++y) {
+    for (int x = r; x < w - r; ++x) {
+      if (depth[static_cast<std::size_t>(y * w + x)] > 0.0f) continue;
+      for (const DepthImage* o : outs) {
+        const float z = o->at(x, y);
+        if (x < band) {
+          ASSERT_EQ(z, 0.0f) << "hole in the unmeasured band at " << x << "," << y;
+        } else if (z > 0.0f) {
+          ASSERT_NEAR(z, truth(x, y), 0.01f) << "fill off its plane at " << x << "," << y;
+        }
+      }
+      if (gated.at(x, y) != one.at(x, y)) {
+        ++gated_more;
+        ASSERT_EQ(one.at(x, y), 0.0f) << "one pass's fill changed at " << x << "," << y;
+        ASSERT_EQ(measured_around(x, y), 0)
+            << "gated fill with measured pixels near " << x << "," << y;
+      }
+      if (x >= band + 10 && std::abs(x - step) > 10) {
+        ++holes;
+        for (int k = 0; k < 3; ++k) filled[k] += outs[k]->at(x, y) > 0.0f ? 1 : 0;
+      }
+    }
+  }
+  // One pass leaves a good share of the holes; each further pass fills more.
+  EXPECT_LT(filled[0], holes * 9 / 10);
+  EXPECT_GT(filled[1], filled[0] + holes / 20);
+  EXPECT_GT(filled[2], filled[1]);
+  EXPECT_LT(gated_more, holes / 100);
+}
+
+TEST(DepthStage, SpecklePassesAndSparseShareOutOfRangeAreConfigErrors) {
+  DepthStageConfig c;
+  c.speckle_passes = 0;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_passes = 9;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_passes = 8;
+  EXPECT_NO_THROW(DepthStage(Calibration::registered(vga(), "test"), c));
+  c.speckle_sparse = 0.0;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_sparse = 1.5;
+  EXPECT_THROW(DepthStage(Calibration::registered(vga(), "test"), c), ConfigError);
+  c.speckle_sparse = 1.0;
+  EXPECT_NO_THROW(DepthStage(Calibration::registered(vga(), "test"), c));
 }
 
 TEST(DepthStage, SpeckleRadiusOutOfRangeIsAConfigError) {

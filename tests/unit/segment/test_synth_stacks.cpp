@@ -361,15 +361,18 @@ TEST(SegmenterSynth, TwoFacesOfABoxAreNoFrontWallForAnInside) {
 // 9, about 0.65 m away): their front faces do not fit one plane, yet the step between them is
 // below step_height. As two parallel faces that do not fit one plane they are two surfaces
 // (SegmenterConfig::parallel_face_pixels); without that test the boxes were one region (best
-// IoU 0.30 / 0.63).
+// IoU 0.30 / 0.63). Both with one speckle pass, the depth stage the test was written against:
+// with the second pass (session 19) the boxes are two regions without the test too.
 TEST(SegmenterSynth, ParallelFrontsOffOnePlaneAreTwoObjects) {
   const synth::SynthRecording rec(synth::SynthSpec{28, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
   ASSERT_EQ(scene.object(9).kind, synth::ObjectKind::kBox);
   ASSERT_EQ(scene.object(10).kind, synth::ObjectKind::kBox);
   ASSERT_TRUE(has_link(scene, 10, 9, synth::SupportType::kBelow));
-  const auto [lower, upper] = best_of_two(rec, {}, 9, 10);
-  SegmenterConfig off;
+  SegmenterConfig on;
+  on.depth.speckle_passes = 1;
+  const auto [lower, upper] = best_of_two(rec, on, 9, 10);
+  SegmenterConfig off = on;
   off.parallel_face_pixels = 0;
   const auto [lower_off, upper_off] = best_of_two(rec, off, 9, 10);
   std::printf(
@@ -431,11 +434,16 @@ TEST(SegmenterSynth, AFoldSeenInPartIsOneObject) {
 // (interior_share, 0.15), so the floor was tested alone, flat, not concave, and the tray was
 // split (best IoU 0.35 / 0.41). With the walls as pieces of the interior
 // (SegmenterConfig::interior_piece_touch) each tray is one region.
+// Both with one speckle pass, the depth stage the rule was written against: with the second pass
+// (session 19) synth:1's floor has more depth and stays with its tray without the rule too (best
+// IoU 0.69 off, 0.83 on).
 TEST(SegmenterSynth, ATraysFloorMeetingItsWallsAtACornerIsPartOfTheTray) {
-  SegmenterConfig off;
+  SegmenterConfig on;
+  on.depth.speckle_passes = 1;
+  SegmenterConfig off = on;
   off.interior_piece_touch = 0.15;
   expect_whole_only_with({{1, 9, synth::ObjectKind::kTray}, {72, 8, synth::ObjectKind::kTray}}, off,
-                         0.75, 0.5, "pieces touching along >= 15 %");
+                         0.75, 0.5, "pieces touching along >= 15 %", on);
 }
 
 // Plates lying on a box (train split: synth:3's plate 6, synth:13's plate 5; train2: synth:116's
