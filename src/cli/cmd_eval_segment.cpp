@@ -118,7 +118,6 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.depth.speckle_passes = static_cast<int>(v);
   } else if (k == "speckle_sparse") {
     c.depth.speckle_sparse = v;
-
   } else if (k == "fill_radius") {
     c.depth.fill_radius = static_cast<int>(v);
   } else if (k == "normal_radius") {

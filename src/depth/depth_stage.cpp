@@ -610,9 +610,11 @@ class SpeckleQuadrants {
 };
 
 /// The measured depths' range, sum and count over the (2r+1)^2 window around (x, y), which lies
-/// inside the frame.
+/// inside the frame. With `quadrants`, also whether each quadrant of the window (as
+/// SpeckleQuadrants: dx > 0 and dy >= 0, dx <= 0 and dy > 0, and their opposites) holds one: the
+/// speckle rule's test read off the window, for the further passes, which visit few holes.
 void window_stats(const float* depth, int w, int x, int y, int r, float& lo, float& hi, double& sum,
-                  int& count) {
+                  int& count, bool* quadrants = nullptr) {
   lo = std::numeric_limits<float>::max();
   hi = 0.0f;
   sum = 0.0;
@@ -627,39 +629,15 @@ void window_stats(const float* depth, int w, int x, int y, int r, float& lo, flo
       hi = std::max(hi, z);
       sum += static_cast<double>(z);
       ++count;
+      if (quadrants) {
+        const int dx = k - r;
+        quadrants[0] = quadrants[0] || (dx > 0 && dy >= 0);
+        quadrants[1] = quadrants[1] || (dx <= 0 && dy > 0);
+        quadrants[2] = quadrants[2] || (dx < 0 && dy <= 0);
+        quadrants[3] = quadrants[3] || (dx >= 0 && dy < 0);
+      }
     }
   }
-}
-
-/// The speckle rule's test read directly off a window (the further passes, which visit few
-/// holes): whether each of its four quadrants (as SpeckleQuadrants) holds a depth, and the
-/// depths' range, sum and count. False within r of the frame's border.
-bool window_quadrants_stats(const float* depth, int w, int h, int x, int y, int r, float& lo,
-                            float& hi, double& sum, int& count) {
-  if (x - r < 0 || y - r < 0 || x + r >= w || y + r >= h) return false;
-  lo = std::numeric_limits<float>::max();
-  hi = 0.0f;
-  sum = 0.0;
-  count = 0;
-  bool q[4] = {false, false, false, false};
-  for (int dy = -r; dy <= r; ++dy) {
-    const float* p =
-        depth + static_cast<std::size_t>(y + dy) * static_cast<std::size_t>(w) + (x - r);
-    for (int k = 0; k <= 2 * r; ++k) {
-      const float z = p[k];
-      if (!(z > 0.0f)) continue;
-      const int dx = k - r;
-      if (dx > 0 && dy >= 0) q[0] = true;
-      if (dx <= 0 && dy > 0) q[1] = true;
-      if (dx < 0 && dy <= 0) q[2] = true;
-      if (dx >= 0 && dy < 0) q[3] = true;
-      lo = std::min(lo, z);
-      hi = std::max(hi, z);
-      sum += static_cast<double>(z);
-      ++count;
-    }
-  }
-  return q[0] && q[1] && q[2] && q[3];
 }
 
 UNSTACK_VECTOR_CLONES void fixed_depths(const float* depth, std::size_t n, std::uint32_t* out) {
@@ -1046,11 +1024,15 @@ DepthImage DepthStage::filter(const DepthImage& depth, const RgbImage& rgb,
         window_stats(d, w, x, y, speckle_r, lo, hi, sum, count);  // the raw depths
         const bool sparse =
             count < config_.speckle_sparse * (2 * speckle_r + 1) * (2 * speckle_r + 1);
-        if (sparse && window_quadrants_stats(res, w, h, x, y, speckle_r, lo, hi, sum, count)) {
-          const float fill = speckle_value(i, lo, hi, sum, count);
-          if (narrow(hi - lo, fill)) {
-            fills.emplace_back(i, fill);
-            continue;
+        if (sparse) {
+          bool q[4] = {false, false, false, false};
+          window_stats(res, w, x, y, speckle_r, lo, hi, sum, count, q);
+          if (q[0] && q[1] && q[2] && q[3]) {
+            const float fill = speckle_value(i, lo, hi, sum, count);
+            if (narrow(hi - lo, fill)) {
+              fills.emplace_back(i, fill);
+              continue;
+            }
           }
         }
       }

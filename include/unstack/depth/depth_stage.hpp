@@ -73,7 +73,8 @@ struct DepthStageConfig {
   /// session 19.
   int speckle_passes = 2;
   /// The further passes' density limit: the share of the (2 speckle_radius + 1)^2 window
-  /// measured in the raw depth below which a hole is sparse surface. (0, 1].
+  /// measured in the raw depth below which a hole is sparse surface. (0, 1]; 1: every hole near
+  /// a new fill (no gate).
   double speckle_sparse = 0.3;
   /// A valid pixel is replaced by the smoothed value only when they differ by less than
   /// smooth_sigmas * sigma_z(z) (Kinect axial noise model): edges keep their raw depth.
