@@ -194,14 +194,12 @@ nlohmann::json per_object_json(const std::vector<ObjectScore>& scores, const Lab
                         {"over", os.over},           {"under", os.under},
                         {"under_with", os.under_with}};
     if (const auto it = cats.find(os.object); it != cats.end()) o["categories"] = it->second;
-    if (const auto it = z.find(os.object); it != z.end() && it->second.second > 0) {
-      o["mean_depth"] = it->second.first / static_cast<double>(it->second.second);
-    }
+    const auto it = z.find(os.object);
+    const std::size_t n = it == z.end() ? 0 : it->second.second;  // pixels with depth
+    if (n > 0) o["mean_depth"] = it->second.first / static_cast<double>(n);
     if (depth.size() == truth.size()) {
       // The share of the object's pixels the depth stage gives a depth (after filling): an
       // object mostly without depth (outside the depth camera's view, IR-dark) has no region.
-      const auto it = z.find(os.object);
-      const std::size_t n = it == z.end() ? 0 : it->second.second;
       o["depth_share"] = os.pixels ? static_cast<double>(n) / static_cast<double>(os.pixels) : 0.0;
     }
     out.push_back(std::move(o));
