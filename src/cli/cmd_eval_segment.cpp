@@ -80,6 +80,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"interior_width_slack", &c.interior_width_slack},
                                       {"occluded_max_gap", &c.occluded_max_gap},
                                       {"occluded_angle_deg", &c.occluded_angle_deg},
+                                      {"orphan_patch_height", &c.orphan_patch_height},
                                       {"edge_same", &c.edge_same},
                                       {"edge_different", &c.edge_different},
                                       {"sigma_colour", &c.depth.sigma_colour},
@@ -124,6 +125,12 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     c.depth.normal_radius = static_cast<int>(v);
   } else if (k == "min_region_pixels") {
     c.min_region_pixels = static_cast<std::size_t>(v);
+  } else if (k == "fill_passes") {
+    c.fill_passes = static_cast<int>(v);
+  } else if (k == "region_fill_floor") {
+    c.region_fill_floor = static_cast<std::size_t>(v);
+  } else if (k == "orphan_patch_pixels") {
+    c.orphan_patch_pixels = static_cast<std::size_t>(v);
   } else if (k == "min_patch_pixels") {
     c.min_patch_pixels = static_cast<std::size_t>(v);
   } else {

@@ -32,6 +32,9 @@ struct TrainEdgesOptions {
   /// trained behind those was no better (docs/SEGMENTATION.md, "IR-dark surfaces: a second
   /// speckle pass").
   int speckle_passes = 1;
+  /// Orphan patches behind the training scenes: 0, the committed model's segmenter (the
+  /// segmenter makes them from 60 pixels since session 20; docs/SEGMENTATION.md, "Orphan pixels").
+  std::size_t orphan_patch_pixels = 0;
   EdgeModelTraining forest;
 };
 
@@ -88,6 +91,7 @@ int run_train_edges(const TrainEdgesOptions& o) {
     if (!frame.labels()) throw InputError("synth:" + std::to_string(seed), "no labels");
     SegmenterConfig config;  // the rules alone
     config.depth.speckle_passes = o.speckle_passes;
+    config.orphan_patch_pixels = o.orphan_patch_pixels;
     const Segmenter segmenter(rec.info().calibration, config);
     label_edges(segmenter.edge_samples(frame), *frame.labels(), o.purity, features, same);
     if (done == 0) first = seed;
@@ -152,6 +156,10 @@ const bool train_edges_registered = register_command(
                       "stage the committed model was trained behind; the segmenter runs 2)")
            ->capture_default_str()
            ->check(CLI::Range(1, 8));
+       app.add_option("--orphan-patch-pixels", o->orphan_patch_pixels,
+                      "Orphan patches behind the training scenes (0: none, the segmenter the "
+                      "committed model was trained behind; the segmenter makes them from 60)")
+           ->capture_default_str();
        return [o] { return run_train_edges(*o); };
      }});
 

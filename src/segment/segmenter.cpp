@@ -739,6 +739,21 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     }
     return a;
   };
+  // Raster union-find: pixel j (parent[j] == j) joins its left and upper neighbours where
+  // `left` and `up` say so; the root is the smaller index.
+  auto link = [&](std::size_t j, bool left, bool up) {
+    if (left) parent[j] = find(static_cast<std::uint32_t>(j - 1));
+    if (up) {
+      const std::uint32_t ru = find(static_cast<std::uint32_t>(j - static_cast<std::size_t>(w)));
+      if (!left) {
+        parent[j] = ru;
+      } else if (ru != parent[j]) {
+        const std::uint32_t lo = std::min(ru, parent[j]), hi = std::max(ru, parent[j]);
+        parent[hi] = lo;
+        parent[j] = lo;
+      }
+    }
+  };
   for (int y = 0; y < h; ++y) {
     const bool wide_v = y - 1 - B >= 0 && y + B < h;
     for (int x = 0; x < w; ++x) {
@@ -763,17 +778,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       };
       const bool left = x > 0 && joins(j - 1, 1, x - 1 - B >= 0 && x + B < w);
       const bool up = y > 0 && joins(j - static_cast<std::size_t>(w), static_cast<std::size_t>(w), wide_v);
-      if (left) parent[j] = find(static_cast<std::uint32_t>(j - 1));
-      if (up) {
-        const std::uint32_t ru = find(static_cast<std::uint32_t>(j - static_cast<std::size_t>(w)));
-        if (!left) {
-          parent[j] = ru;
-        } else if (ru != parent[j]) {
-          const std::uint32_t lo = std::min(ru, parent[j]), hi = std::max(ru, parent[j]);
-          parent[hi] = lo;
-          parent[j] = lo;
-        }
-      }
+      link(j, left, up);
     }
   }
   for (std::size_t i = 0; i < n; ++i) parent[i] = parent[parent[i]];
@@ -806,8 +811,14 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     run.add(P[i], N[i]);
   }
   if (cur != kNone) run.store(acc[cur]);
-  const std::size_t np = acc.size();
-  std::vector<PatchStats> stats(np);
+  std::size_t np = acc.size();
+  std::vector<PatchStats> stats;
+  // Room for step 2b's orphan patches (at most one per orphan_patch_pixels pixels): adding them
+  // must not move the statistics of tens of thousands of patches (megabytes, new pages).
+  const std::size_t orphan_room = c.orphan_patch_pixels > 0 ? n / c.orphan_patch_pixels + 1 : 0;
+  stats.reserve(np + orphan_room);
+  stats.resize(np);
+  patch_plane.reserve(np + orphan_room);
   for (std::size_t p = 0; p < np; ++p) {
     const PatchAcc& a = acc[p];
     PatchStats& s = stats[p];
@@ -930,6 +941,83 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         if (y + 1 < h) grow(i + static_cast<std::size_t>(w), x, y + 1);
       }
     }
+  }
+  // 2b. Orphans: valid pixels the growth left without a patch (the curved side of a small can,
+  //     whose normals turn too fast for a patch of min_patch_pixels, behind a colour edge from
+  //     its lid) that form a depth-continuous piece of at least orphan_patch_pixels are a patch
+  //     of their own, with the statistics of all their pixels (normals where there are some).
+  if (c.orphan_patch_pixels > 0) {
+    // Union-find over the orphans alone (their entries of `parent` are reset as they are met in
+    // raster order; other pixels' entries are not read).
+    auto orphan = [&](std::size_t i) { return patch[i] == kNone && P[i].valid(); };
+    std::vector<std::uint32_t> orphans;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t j = at(x, y);
+        if (!orphan(j)) continue;
+        orphans.push_back(static_cast<std::uint32_t>(j));
+        parent[j] = static_cast<std::uint32_t>(j);
+        auto joins = [&](std::size_t i) {
+          return orphan(i) && on_plane[i] == on_plane[j] && depth_okf(P[i], P[j]);
+        };
+        const bool left = x > 0 && joins(j - 1);
+        const bool up = y > 0 && joins(j - static_cast<std::size_t>(w));
+        link(j, left, up);
+      }
+    }
+    // A root is its piece's smallest index, so its first pixel in raster order: once every
+    // root is known, the root's entry of `parent` can hold the piece's slot, written before any
+    // other pixel of the piece reads it.
+    std::vector<std::uint32_t> root(orphans.size());
+    for (std::size_t k = 0; k < orphans.size(); ++k) root[k] = find(orphans[k]);
+    std::vector<std::uint32_t> size;
+    for (std::size_t k = 0; k < orphans.size(); ++k) {
+      if (orphans[k] == root[k]) {
+        parent[root[k]] = static_cast<std::uint32_t>(size.size());
+        size.push_back(0);
+      }
+      ++size[parent[root[k]]];
+    }
+    // The pieces of orphan_patch_pixels or more, their statistics; then those that stand clear
+    // of the dominant plane become patches (the band of pixels along an object's foot, between
+    // a can and the table, is none).
+    std::vector<std::uint32_t> piece(size.size(), kNone);
+    std::vector<PatchStats> pieces;
+    std::vector<std::uint32_t> first;  // a pixel of each piece
+    for (std::size_t k = 0; k < orphans.size(); ++k) {
+      const std::uint32_t sl = parent[root[k]];
+      if (size[sl] < c.orphan_patch_pixels) continue;
+      if (piece[sl] == kNone) {
+        piece[sl] = static_cast<std::uint32_t>(pieces.size());
+        pieces.emplace_back();
+        first.push_back(orphans[k]);
+      }
+      const std::size_t i = orphans[k];
+      PatchStats& st = pieces[piece[sl]];
+      const Eigen::Vector3d q(P[i].x, P[i].y, P[i].z);
+      ++st.pixels;
+      st.sum_p += q;
+      st.sum_pp += q * q.transpose();
+      st.lo = st.lo.cwiseMin(q);
+      st.hi = st.hi.cwiseMax(q);
+      if (has_normal(i)) st.sum_n += Eigen::Vector3d(N[i].x, N[i].y, N[i].z);
+    }
+    std::vector<std::uint32_t> id(pieces.size(), kNone);
+    for (std::size_t q = 0; q < pieces.size(); ++q) {
+      if (plane &&
+          plane->normal.dot(pieces[q].centroid()) + plane->offset < c.orphan_patch_height) {
+        continue;
+      }
+      id[q] = static_cast<std::uint32_t>(stats.size());
+      stats.push_back(pieces[q]);
+      patch_plane.push_back(on_plane[first[q]]);
+    }
+    for (std::size_t k = 0; k < orphans.size(); ++k) {
+      const std::uint32_t q = piece[parent[root[k]]];
+      if (q == kNone || id[q] == kNone) continue;
+      patch[orphans[k]] = id[q];
+    }
+    np = stats.size();
   }
 
   // 3. The patch adjacency graph.
@@ -1376,7 +1464,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     std::size_t pixels;
     Eigen::Vector3d normal;
   };
-  std::vector<Out> outs;
+  std::vector<Out> outs, small;
   std::size_t largest_plane = 0;
   for (std::uint32_t g = 0; g < np; ++g) {
     if (gplane[g]) largest_plane = std::max(largest_plane, gstats[g].pixels);
@@ -1406,29 +1494,32 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         if (normal.dot(mean) > 0) normal = -normal;
       }
     }
-    if (glabelled[g] < c.min_region_pixels && !is_plane) continue;
+    if (glabelled[g] < c.min_region_pixels && !is_plane) {
+      if (glabelled[g] >= c.region_fill_floor) small.push_back({g, false, glabelled[g], normal});
+      continue;
+    }
     outs.push_back({g, is_plane, glabelled[g], normal});
   }
-  std::sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) {
-    if (a.plane != b.plane) return a.plane;
-    return a.pixels > b.pixels;
-  });
-  std::vector<std::uint16_t> group_label(np, 0);
   const std::size_t max_regions = 65535;
-  for (std::size_t k = 0; k < outs.size() && k < max_regions; ++k) {
-    group_label[outs[k].group] = static_cast<std::uint16_t>(k + 1);
-  }
-  std::vector<std::uint16_t> patch_label(np, 0);
-  for (std::uint32_t p = 0; p < np; ++p) patch_label[p] = group_label[groups.find(p)];
-  std::vector<std::uint16_t> labels(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (patch[i] != kNone) labels[i] = patch_label[patch[i]];
-  }
+  // Labels of the groups in `list` (list[k] is label k + 1) on the RGB grid.
+  auto label_groups = [&](const std::vector<Out>& list) {
+    std::vector<std::uint16_t> group_label(np, 0);
+    for (std::size_t k = 0; k < list.size() && k < max_regions; ++k) {
+      group_label[list[k].group] = static_cast<std::uint16_t>(k + 1);
+    }
+    std::vector<std::uint16_t> patch_label(np, 0);
+    for (std::uint32_t p = 0; p < np; ++p) patch_label[p] = group_label[groups.find(p)];
+    std::vector<std::uint16_t> out(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (patch[i] != kNone) out[i] = patch_label[patch[i]];
+    }
+    return out;
+  };
   // 6. Valid pixels left without a label (no normal, dropped bits) take a depth-continuous
-  //    neighbour's label: three passes of growth (each reads the labels of the previous pass),
-  //    so borders are complete but nothing spreads far. Only the interior pixels unlabelled at
-  //    the start are visited.
-  {
+  //    neighbour's label: fill_passes passes of growth (each reads the labels of the previous
+  //    pass), so borders are complete but nothing spreads far. Only the interior pixels
+  //    unlabelled at the start are visited.
+  auto fill = [&](std::vector<std::uint16_t>& labels) {
     std::vector<std::uint32_t> open;
     for (int y = 1; y + 1 < h; ++y) {
       for (int x = 1; x + 1 < w; ++x) {
@@ -1437,7 +1528,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       }
     }
     std::vector<std::pair<std::uint32_t, std::uint16_t>> next;
-    for (int pass = 0; pass < 3 && !open.empty(); ++pass) {
+    for (int pass = 0; pass < c.fill_passes && !open.empty(); ++pass) {
       next.clear();
       std::size_t keep = 0;
       for (const std::uint32_t idx : open) {
@@ -1459,7 +1550,29 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       open.resize(keep);
       for (const auto& [i, l] : next) labels[i] = l;
     }
+  };
+  // A group below min_region_pixels as labelled but with at least region_fill_floor pixels is
+  // counted again after the fill, beside the others: a small object whose rim has no normals
+  // (a can of 250 pixels, a box seen in part) is a region when the fill completes it to
+  // min_region_pixels. The trial's labels are discarded; the kept groups join the regions.
+  if (!small.empty()) {
+    std::vector<Out> trial = outs;
+    trial.insert(trial.end(), small.begin(), small.end());
+    std::vector<std::uint16_t> tl = label_groups(trial);
+    fill(tl);
+    std::vector<std::size_t> count(trial.size() + 1, 0);
+    for (const std::uint16_t l : tl) ++count[l];
+    for (std::size_t k = 0; k < small.size(); ++k) {
+      const std::size_t id = outs.size() + k + 1;
+      if (id <= max_regions && count[id] >= c.min_region_pixels) outs.push_back(small[k]);
+    }
   }
+  std::sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) {
+    if (a.plane != b.plane) return a.plane;
+    return a.pixels > b.pixels;
+  });
+  std::vector<std::uint16_t> labels = label_groups(outs);
+  fill(labels);
 
   // 7. An object region enclosed by another (at least enclosed_share of its boundary, depth
   //    jumps and holes included, touches that one object) is part of it: the inside of a bowl

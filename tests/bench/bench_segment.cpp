@@ -111,17 +111,28 @@ SegmenterConfig product() {
   return config;
 }
 
-enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly };
+enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans };
 
-/// Segmentation after the depth stage (the depth stage is not timed here); the variants without
-/// the join across occluders (docs/SEGMENTATION.md, step 9) and without the edge model (the
-/// rules alone), for their cost in the same run.
-void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
-  if (!have(state)) return;
+/// The product's config for a variant.
+SegmenterConfig variant(Variant v) {
   SegmenterConfig config = product();
   if (v == Variant::kNoOccludedJoin) config.occluded_max_gap = 0.0;
   if (v == Variant::kRulesOnly) config.edge_model = nullptr;
-  const Segmenter seg(data().calib, config);
+  if (v == Variant::kNoOrphans) {
+    // Session 19's segmenter: no orphan patches, three fill passes, the size before the fill.
+    config.orphan_patch_pixels = 0;
+    config.fill_passes = 3;
+    config.region_fill_floor = config.min_region_pixels;
+  }
+  return config;
+}
+
+/// Segmentation after the depth stage (the depth stage is not timed here); the variants without
+/// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
+/// alone) and without session 20's orphan patches and fill, for their cost in the same run.
+void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
+  if (!have(state)) return;
+  const Segmenter seg(data().calib, variant(v));
   const DepthStageResult d = seg.depth_stage().process(*data().frame);
   for (auto _ : state) benchmark::DoNotOptimize(seg.segment(d, *data().frame->rgb()));
 }
@@ -129,6 +140,22 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, default, Variant::kProduct)->Unit(benchm
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_occluded_join, Variant::kNoOccludedJoin)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, rules_only, Variant::kRulesOnly)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_orphans, Variant::kNoOrphans)
+    ->Unit(benchmark::kMillisecond);
+
+/// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a
+/// bowl), with and without them.
+void BM_SegmentAfterDepthSynth(benchmark::State& state, Variant v) {
+  static const std::optional<Frame> frame = [] { return open_recording("synth:75")->next(); }();
+  static const Calibration calib = open_recording("synth:75")->info().calibration;
+  const Segmenter seg(calib, variant(v));
+  const DepthStageResult d = seg.depth_stage().process(*frame);
+  for (auto _ : state) benchmark::DoNotOptimize(seg.segment(d, *frame->rgb()));
+}
+BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, default, Variant::kProduct)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, no_orphans, Variant::kNoOrphans)
     ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.

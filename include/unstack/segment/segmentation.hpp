@@ -207,6 +207,20 @@ struct SegmenterConfig {
   int occluded_min_lines = 10;
   double occluded_angle_deg = 20.0;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
+  /// Valid pixels that neither a patch nor the noise-pixel growth took and that form a
+  /// depth-continuous piece of at least orphan_patch_pixels are a patch of their own (session
+  /// 20; 0 = never: the former rule, such pixels wait for step 6's fill), when the piece's
+  /// centroid stands at least orphan_patch_height metres above the dominant plane (the band
+  /// along an object's foot is no patch).
+  std::size_t orphan_patch_pixels = 60;
+  double orphan_patch_height = 0.01;
+  /// A group below min_region_pixels as labelled but with at least region_fill_floor pixels is
+  /// a region when step 6's fill completes it to min_region_pixels (session 20;
+  /// region_fill_floor >= min_region_pixels: the former rule, size before the fill).
+  std::size_t region_fill_floor = 100;
+  /// Step 6: passes of growth that give valid unlabelled pixels a depth-continuous neighbour's
+  /// label (each pass reaches one pixel further).
+  int fill_passes = 6;
   /// Smaller patches are attached to a neighbour patch (30 until session 13; 20 chosen with
   /// fold_fit: docs/SEGMENTATION.md, "Noise patches and false folds").
   std::size_t min_patch_pixels = 20;
