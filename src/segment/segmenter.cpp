@@ -1562,8 +1562,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     fill(tl);
     std::vector<std::size_t> count(trial.size() + 1, 0);
     for (const std::uint16_t l : tl) ++count[l];
+    const std::size_t first_small = outs.size() + 1;  // small[k]'s label in the trial
     for (std::size_t k = 0; k < small.size(); ++k) {
-      const std::size_t id = outs.size() + k + 1;
+      const std::size_t id = first_small + k;
       if (id <= max_regions && count[id] >= c.min_region_pixels) outs.push_back(small[k]);
     }
   }
