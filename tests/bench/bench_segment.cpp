@@ -111,7 +111,7 @@ SegmenterConfig product() {
   return config;
 }
 
-enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans };
+enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans, kSession20 };
 
 /// The product's config for a variant.
 SegmenterConfig variant(Variant v) {
@@ -124,12 +124,15 @@ SegmenterConfig variant(Variant v) {
     config.fill_passes = 3;
     config.region_fill_floor = config.min_region_pixels;
   }
+  // Session 20's segmenter: a container's inside shares at least 15 % of its boundary with it.
+  if (v == Variant::kSession20) config.interior_share = 0.15;
   return config;
 }
 
 /// Segmentation after the depth stage (the depth stage is not timed here); the variants without
 /// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
-/// alone) and without session 20's orphan patches and fill, for their cost in the same run.
+/// alone), without session 20's orphan patches and fill, and with session 20's interior share,
+/// for their cost in the same run.
 void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
   if (!have(state)) return;
   const Segmenter seg(data().calib, variant(v));
@@ -143,9 +146,11 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, rules_only, Variant::kRulesOnly)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_orphans, Variant::kNoOrphans)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session20, Variant::kSession20)
+    ->Unit(benchmark::kMillisecond);
 
 /// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a
-/// bowl), with and without them.
+/// bowl), with and without them, and with session 20's interior share.
 void BM_SegmentAfterDepthSynth(benchmark::State& state, Variant v) {
   static const std::optional<Frame> frame = [] { return open_recording("synth:75")->next(); }();
   static const Calibration calib = open_recording("synth:75")->info().calibration;
@@ -156,6 +161,8 @@ void BM_SegmentAfterDepthSynth(benchmark::State& state, Variant v) {
 BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, default, Variant::kProduct)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, no_orphans, Variant::kNoOrphans)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, session20, Variant::kSession20)
     ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.

@@ -155,8 +155,10 @@ struct SegmenterConfig {
   /// 90th-percentile height above the dominant plane is below the other's rim (99th percentile)
   /// + interior_margin and with at least interior_inside of its points within the other's
   /// footprint (lateral extent, and along the view over at least its width; margin
-  /// interior_margin metres) is merged into it, whatever their sizes.
-  double interior_share = 0.15;
+  /// interior_margin metres) is merged into it, whatever their sizes. interior_share 0.15 until
+  /// session 21: the floor of a bowl or tray cut in two by an object standing in it shares a
+  /// few per cent of its boundary with the wall it is seen over.
+  double interior_share = 0.05;
   double interior_concavity = 0.1;
   double interior_margin = 0.01;
   double interior_inside = 0.8;

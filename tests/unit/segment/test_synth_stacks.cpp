@@ -522,6 +522,19 @@ TEST(SegmenterSynth, ASmallObjectIsCountedAfterTheFill) {
                          "size counted before the fill");
 }
 
+// The inside of a container seen over a wall it shares only a few per cent of its boundary
+// with (SegmenterConfig::interior_share 0.05; 0.15 until session 21). Train split: synth:16's
+// bowl 12 and synth:165's bowl 11, whose insides are regions of their own at 0.15 (best IoU
+// 0.57 / 0.64), and synth:146's tray 9 (0.55).
+TEST(SegmenterSynth, AnInsideSeenOverALittleOfItsWallJoinsIt) {
+  SegmenterConfig off;
+  off.interior_share = 0.15;
+  expect_whole_only_with({{16, 12, synth::ObjectKind::kBowl},
+                          {165, 11, synth::ObjectKind::kBowl},
+                          {146, 9, synth::ObjectKind::kTray}},
+                         off, 0.7, 0.66, "interior_share 0.15");
+}
+
 // Thresholds the forest never crosses leave every verdict the rules' own: the veto's plumbing
 // (features, one batch prediction, the verdicts' order) changes nothing by itself.
 TEST(SegmenterSynth, AnEdgeModelThatIsNeverSureChangesNothing) {
