@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli/command.hpp"
+#include "unstack/core/allocator.hpp"
 #include "unstack/core/error.hpp"
 
 namespace unstack::cli {
@@ -34,6 +35,9 @@ constexpr const char* kExitCodes =
 
 int main(int argc, char** argv) {
   using unstack::ExitCode;
+  // Frame-sized buffers reuse the process's pages instead of fresh ones every frame
+  // (unstack/core/allocator.hpp; UNSTACK_KEEP_HEAP=0 keeps glibc's defaults).
+  unstack::keep_heap_pages();
   CLI::App app{"unstack: plans the order in which to unstack clutter seen by a Kinect"};
   app.footer(kExitCodes);
   app.require_subcommand(1);

@@ -3,9 +3,9 @@ find_package(benchmark REQUIRED)
 
 function(unstack_add_benchmark name)
   cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${B_SOURCES})
+  add_executable(${name} ${B_SOURCES} product_allocator.cpp)
   target_link_libraries(${name} PRIVATE benchmark::benchmark_main unstack_warnings unstack_testing
-                        ${B_LIBS})
+                        unstack_core ${B_LIBS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endfunction()
 

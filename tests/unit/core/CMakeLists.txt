@@ -1,1 +1,1 @@
-unstack_add_gtest(test_core SOURCES test_image_frame.cpp test_calibration.cpp test_fuzz_regressions.cpp LIBS unstack_core)
+unstack_add_gtest(test_core SOURCES test_image_frame.cpp test_calibration.cpp test_fuzz_regressions.cpp test_allocator.cpp LIBS unstack_core)
