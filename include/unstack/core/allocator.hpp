@@ -6,8 +6,8 @@
 // come back as new pages, each touched page a page fault, frame after frame. On synth:75 (31,500
 // patches) that took a segmentation from 19 to 52 ms, depending on what ran before it
 // (docs/SEGMENTATION.md, Speed, "Session 21: the allocator"). keep_heap_pages() makes large
-// blocks come from the heap and keeps freed memory in the process: the resident size stays at
-// its high-water mark, the usual choice for a process that runs beside a robot.
+// blocks come from the heap and keeps freed memory in the process; the pipeline's periodic
+// malloc_trim (RunOptions::release_memory_every_s) still hands free pages back.
 #pragma once
 
 namespace unstack {
