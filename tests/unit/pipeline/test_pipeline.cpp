@@ -1,7 +1,6 @@
 // The pipeline runners: same outputs sequential vs graph, bounded frames in flight, drops counted
 // in live mode, exact percentiles, errors returned. Every run is bounded by run_bounded().
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +12,7 @@
 #include <thread>
 
 #include "test_support.hpp"
+#include "unstack/core/allocator.hpp"
 #include "unstack/pipeline/depth_stage.hpp"
 #include "unstack/pipeline/output.hpp"
 #include "unstack/pipeline/runner.hpp"
@@ -229,9 +229,7 @@ struct Fragmenter {
 // with it off they stay resident.
 // glibc's allocator only: a sanitizer brings its own (with a quarantine of freed blocks).
 TEST(Pipeline, ReleasingMemoryReturnsFreedHeapToTheSystem) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  GTEST_SKIP() << "a sanitizer's allocator, not glibc's";
-#endif
+  if (!unstack::glibc_allocator()) GTEST_SKIP() << "a sanitizer's allocator, not glibc's";
   for (double every : {0.0, 1e-9}) {
     FakeSource src(4, 0us, 8, 8);
     long after_free = 0;
