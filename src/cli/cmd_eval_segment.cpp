@@ -80,6 +80,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"interior_width_slack", &c.interior_width_slack},
                                       {"occluded_max_gap", &c.occluded_max_gap},
                                       {"occluded_angle_deg", &c.occluded_angle_deg},
+                                      {"occluded_corner_deg", &c.occluded_corner_deg},
+                                      {"occluded_corner_top", &c.occluded_corner_top},
                                       {"orphan_patch_height", &c.orphan_patch_height},
                                       {"edge_same", &c.edge_same},
                                       {"edge_different", &c.edge_different},

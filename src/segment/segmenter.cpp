@@ -370,6 +370,27 @@ struct RunSums {
 }  // namespace
 
 namespace {
+/// Whether two faces, A's plane (through pa, normal na) ending at pa and B's (pb, nb) starting at
+/// pb further along the same image line, continue across the gap between them into one convex
+/// corner: the corner of a box whose edge the occluder hides. Along the line from pa's pixel to
+/// pb's, the inverse depth of each plane is linear in the image coordinate. The visible surface
+/// of a convex object is the farther of its faces' planes, so at pa B's plane lies in front of A
+/// (or within tol of it) and at pb A's plane lies in front of B: the planes cross in the gap.
+/// Both faces must face the camera along the whole gap.
+bool convex_corner_between(const Eigen::Vector3d& pa, const Eigen::Vector3d& na,
+                           const Eigen::Vector3d& pb, const Eigen::Vector3d& nb, double tol) {
+  if (pa.z() <= 0 || pb.z() <= 0) return false;
+  const Eigen::Vector3d ra = pa / pa.z(), rb = pb / pb.z();
+  const double da = na.dot(pa), db = nb.dot(pb);  // negative for faces seen from the camera
+  if (da >= 0 || db >= 0) return false;
+  // Both planes in front of the camera at both ends (the gap's rays lie between ra and rb).
+  const double a0 = na.dot(ra), a1 = na.dot(rb), b0 = nb.dot(ra), b1 = nb.dot(rb);
+  if (a0 >= 0 || a1 >= 0 || b0 >= 0 || b1 >= 0) return false;
+  const double zb_at_a = db / b0;  // B's plane on pa's ray
+  const double za_at_b = da / a1;  // A's plane on pb's ray
+  return zb_at_a < pa.z() + tol && za_at_b < pb.z() + tol;
+}
+
 /// Step 8 of segment_core (docs/SEGMENTATION.md, step 9): one object seen on both sides of an
 /// occluder. Along every row and column, an object region B whose run starts right after a gap
 /// of pixels in front of B's surface (at least 3 of them an object region's: the occluder; the
@@ -377,10 +398,14 @@ namespace {
 /// gap crossing between A and B, consistent when A's end point lies on B's surface continued
 /// across the gap and B's start on A's. Pairs with at least occluded_min_lines consistent
 /// crossings, at least half of their crossings, and fewer than 5 adjacent pixel pairs of their
-/// own are one object (the larger one's label).
+/// own are one object (the larger one's label). A crossing is also consistent when the two faces
+/// meet at a convex corner hidden by the occluder (session 22: convex_corner_between, the gap in
+/// front of both planes, normals at least occluded_corner_deg apart); a pair that needs such
+/// crossings to pass joins only when the two regions' tops are at one height.
 void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>& labels,
                            const std::vector<std::uint8_t>& is_object, const Point3f* P,
-                           const Point3f* N, int w, int h) {
+                           const Point3f* N, int w, int h,
+                           const std::optional<Eigen::Vector3d>& gravity) {
   if (c.occluded_max_gap <= 0 || N == nullptr) return;
   const std::size_t L = is_object.size();
   if (L < 3) return;
@@ -389,7 +414,7 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     int begin, end;  // positions along the line, end inclusive
   };
   struct Bridge {
-    std::uint32_t lines = 0, consistent = 0;
+    std::uint32_t lines = 0, consistent = 0, corner = 0;
   };
   std::unordered_map<std::uint32_t, Bridge> bridges;
   // Keys of pairs of object regions adjacent along a line, one per adjacency (counted only for
@@ -399,6 +424,8 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     return a < b ? (std::uint32_t{a} << 16) | b : (std::uint32_t{b} << 16) | a;
   };
   const double cos_max = std::cos(c.occluded_angle_deg * kPi / 180.0);
+  const double corner_max_cos =
+      c.occluded_corner_deg > 0 ? std::cos(c.occluded_corner_deg * kPi / 180.0) : 1.0;
   // The point and mean normal of a run's end (first = its start) a few pixels inward.
   auto end_of = [&](const Run& r, bool first, std::size_t origin, std::size_t stride,
                     Eigen::Vector3d& p, Eigen::Vector3d& nrm) {
@@ -417,6 +444,26 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
     if (s.norm() < 1e-6) return false;
     nrm = s.normalized();
     return true;
+  };
+  // Whether the gap's pixels (positions begin to end - 1 along the line) lie in front of both
+  // faces' planes continued across it (the nearer of the two on each pixel's ray), nine in ten of
+  // those with depth: the occluder hides the corner, and is not A's own surface going on behind
+  // a hole (A's run ends there too) with B's plane rising behind it.
+  auto corner_hidden = [&](int begin, int end, std::size_t origin, std::size_t stride,
+                           const Eigen::Vector3d& pa, const Eigen::Vector3d& na,
+                           const Eigen::Vector3d& pb, const Eigen::Vector3d& nb, double margin) {
+    const double da = na.dot(pa), db = nb.dot(pb);
+    std::size_t valid = 0, ahead = 0;
+    for (int t = begin; t < end; ++t) {
+      const std::size_t i = origin + stride * static_cast<std::size_t>(t);
+      if (!P[i].valid()) continue;
+      ++valid;
+      const Eigen::Vector3d ray(P[i].x / P[i].z, P[i].y / P[i].z, 1.0);
+      const double ka = na.dot(ray), kb = nb.dot(ray);
+      if (ka >= 0 || kb >= 0) continue;
+      if (P[i].z < std::min(da / ka, db / kb) - margin) ++ahead;
+    }
+    return valid > 0 && 10 * ahead >= 9 * valid;
   };
   // The runs of one line (a row or a column) in order; adjacent runs of two object regions count
   // as a shared boundary.
@@ -492,6 +539,11 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
         if (na.dot(nb) > cos_max && std::abs(na.dot(pb - pa)) < tol &&
             std::abs(nb.dot(pa - pb)) < tol) {
           ++br.consistent;
+        } else if (corner_max_cos < 1.0 && std::abs(na.dot(nb)) < corner_max_cos &&
+                   convex_corner_between(pa, na, pb, nb, tol) &&
+                   corner_hidden(r.end + 1, rb.begin, origin, stride, pa, na, pb, nb, margin)) {
+          ++br.consistent;
+          ++br.corner;
         }
         break;
       }
@@ -543,6 +595,29 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
             h - 1);
     bridge_line(col, static_cast<std::size_t>(x), static_cast<std::size_t>(w));
   }
+  // Faces that meet at a hidden corner are the sides of one box only when their tops are at one
+  // height (against gravity; the 99th percentile of each region's heights). Two objects on
+  // either side of an occluder can have faces that meet at a convex corner behind it too
+  // (synth:124's box and book, tops 16 mm apart). Scans the frame, but only for the rare pair
+  // that needs its corner lines.
+  auto same_top = [&](const Eigen::Vector3d& g, std::uint16_t a, std::uint16_t b) {
+    std::vector<float> ha, hb;
+    const Eigen::Vector3f up = -g.cast<float>();
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      if ((labels[i] != a && labels[i] != b) || !P[i].valid()) continue;
+      const float ht = up.dot(Eigen::Vector3f(P[i].x, P[i].y, P[i].z));
+      (labels[i] == a ? ha : hb).push_back(ht);
+    }
+    if (ha.empty() || hb.empty()) return false;
+    auto top = [](std::vector<float>& v) {
+      const auto q =
+          v.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(v.size() - 1));
+      std::nth_element(v.begin(), q, v.end());
+      return static_cast<double>(*q);
+    };
+    const double ta = top(ha), tb = top(hb);
+    return std::abs(ta - tb) < c.occluded_corner_top;
+  };
   UnionFind join(L);
   bool any = false;
   for (const auto& [k, br] : bridges) {
@@ -551,7 +626,13 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
       continue;
     }
     if (std::count(touching.begin(), touching.end(), k) >= 5) continue;
-    join.unite(k >> 16, k & 0xffffu);
+    const auto a = static_cast<std::uint16_t>(k >> 16), b = static_cast<std::uint16_t>(k & 0xffffu);
+    const std::uint32_t flat = br.consistent - br.corner;
+    if ((flat < static_cast<std::uint32_t>(c.occluded_min_lines) || 2 * flat < br.lines) &&
+        !(gravity && same_top(*gravity, a, b))) {
+      continue;
+    }
+    join.unite(a, b);
     any = true;
   }
   if (!any) return;
@@ -1922,7 +2003,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   {
     std::vector<std::uint8_t> is_object(outs.size() + 1, 0);
     for (std::size_t k = 0; k < outs.size(); ++k) is_object[k + 1] = outs[k].plane ? 0 : 1;
-    join_across_occluders(c, labels, is_object, P, N, w, h);
+    join_across_occluders(c, labels, is_object, P, N, w, h, d.gravity);
   }
 
   Segmentation seg;

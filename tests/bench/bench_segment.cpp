@@ -111,7 +111,7 @@ SegmenterConfig product() {
   return config;
 }
 
-enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans, kSession20 };
+enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans, kSession20, kSession21 };
 
 /// The product's config for a variant.
 SegmenterConfig variant(Variant v) {
@@ -126,13 +126,15 @@ SegmenterConfig variant(Variant v) {
   }
   // Session 20's segmenter: a container's inside shares at least 15 % of its boundary with it.
   if (v == Variant::kSession20) config.interior_share = 0.15;
+  // Session 21's segmenter: no corner test across occluders.
+  if (v == Variant::kSession21) config.occluded_corner_deg = 0.0;
   return config;
 }
 
 /// Segmentation after the depth stage (the depth stage is not timed here); the variants without
 /// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
-/// alone), without session 20's orphan patches and fill, and with session 20's interior share,
-/// for their cost in the same run.
+/// alone), without session 20's orphan patches and fill, with session 20's interior share, and
+/// without session 22's corner test across occluders, for their cost in the same run.
 void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
   if (!have(state)) return;
   const Segmenter seg(data().calib, variant(v));
@@ -147,6 +149,8 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, rules_only, Variant::kRulesOnly)
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_orphans, Variant::kNoOrphans)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session20, Variant::kSession20)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session21, Variant::kSession21)
     ->Unit(benchmark::kMillisecond);
 
 /// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a
@@ -163,6 +167,20 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, default, Variant::kProduct)
 BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, no_orphans, Variant::kNoOrphans)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, session20, Variant::kSession20)
+    ->Unit(benchmark::kMillisecond);
+
+/// The same on a frame where the corner test across occluders joins a box (synth:163: a cube
+/// behind a can, seen on both sides of it), with and without the test (session 21's segmenter).
+void BM_SegmentOccludedCorner(benchmark::State& state, Variant v) {
+  static const std::optional<Frame> frame = [] { return open_recording("synth:163")->next(); }();
+  static const Calibration calib = open_recording("synth:163")->info().calibration;
+  const Segmenter seg(calib, variant(v));
+  const DepthStageResult d = seg.depth_stage().process(*frame);
+  for (auto _ : state) benchmark::DoNotOptimize(seg.segment(d, *frame->rgb()));
+}
+BENCHMARK_CAPTURE(BM_SegmentOccludedCorner, default, Variant::kProduct)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentOccludedCorner, session21, Variant::kSession21)
     ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.

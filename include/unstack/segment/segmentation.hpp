@@ -208,6 +208,14 @@ struct SegmenterConfig {
   int occluded_max_pixels = 200;
   int occluded_min_lines = 10;
   double occluded_angle_deg = 20.0;
+  /// A row or column across the occluder also counts when the two faces are not one plane but
+  /// meet at a convex corner the occluder hides (the two sides of a box behind a can): their
+  /// normals at least occluded_corner_deg apart (and as far from opposite), each face's plane
+  /// continued across the gap in front of the other's end. 0 disables (session 22).
+  double occluded_corner_deg = 60.0;
+  /// ... and the two regions' tops (99th percentile of their heights against gravity) within
+  /// occluded_corner_top metres: the sides of one box end at one top.
+  double occluded_corner_top = 0.01;
   std::size_t min_region_pixels = 200;  ///< smaller regions are merged into a neighbour or dropped
   /// Valid pixels that neither a patch nor the noise-pixel growth took and that form a
   /// depth-continuous piece of at least orphan_patch_pixels are a patch of their own (session

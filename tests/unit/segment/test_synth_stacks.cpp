@@ -195,7 +195,7 @@ TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
   const auto links = rec.sequence().at(0).active_links();
   ASSERT_EQ(synth::support_class(links, 13, 14), synth::SupportType::kNone);
   ASSERT_EQ(synth::support_class(links, 14, 13), synth::SupportType::kNone);
-  const auto [a, b] = best_of_two(rec, {}, 13, 14);
+  const auto [a, b] = best_of_two(rec, {}, 12, 13);
   std::printf("synth:90 objects 13 / 14, rule on: best IoU %.3f / %.3f, regions %u / %u\n", a.iou,
               b.iou, a.region, b.region);
   EXPECT_GE(a.iou, 0.8) << "object 13";
@@ -533,6 +533,37 @@ TEST(SegmenterSynth, AnInsideSeenOverALittleOfItsWallJoinsIt) {
                           {165, 11, synth::ObjectKind::kBowl},
                           {146, 9, synth::ObjectKind::kTray}},
                          off, 0.7, 0.66, "interior_share 0.15");
+}
+
+// A box or book behind a can, its two faces seen on either side of it and their common edge
+// hidden (synth:163's box 18: its left and right sides; synth:71's book 8: a side and its top).
+// The faces are not one plane, so only the corner test of step 9 joins them (best IoU 0.50 and
+// 0.72 without it).
+TEST(SegmenterSynth, TwoFacesOfABoxOnEitherSideOfAnOccluderAreOneObject) {
+  SegmenterConfig off;
+  off.occluded_corner_deg = 0;
+  expect_whole_only_with({{163, 18, synth::ObjectKind::kBox}, {71, 8, synth::ObjectKind::kBook}},
+                         off, 0.8, 0.75, "occluded_corner_deg 0");
+}
+
+// Two objects on either side of a tall box whose faces' planes do meet at a convex corner behind
+// it (synth:124: box 12 on the left, book 13 on the right): their tops are 16 mm apart, so they
+// stay two regions; without the top test the corner joins them.
+TEST(SegmenterSynth, FacesOfTwoObjectsBehindAnOccluderWithTopsApartStaySeparate) {
+  const synth::SynthRecording rec(synth::SynthSpec{124, synth::SceneKind::kMixed, 1});
+  ASSERT_EQ(rec.sequence().at(0).object(12).kind, synth::ObjectKind::kBox);
+  ASSERT_EQ(rec.sequence().at(0).object(13).kind, synth::ObjectKind::kBook);
+  const auto [box, book] = best_of_two(rec, {}, 12, 13);
+  std::printf("synth:124 box 12 / book 13: best IoU %.3f / %.3f, regions %u / %u\n", box.iou,
+              book.iou, box.region, book.region);
+  EXPECT_NE(box.region, book.region);
+  EXPECT_GE(book.iou, 0.5);
+  SegmenterConfig any_top;
+  any_top.occluded_corner_top = 1.0;
+  const auto [box_any, book_any] = best_of_two(rec, any_top, 12, 13);
+  std::printf("occluded_corner_top 1 m: best IoU %.3f / %.3f, regions %u / %u\n", box_any.iou,
+              book_any.iou, box_any.region, book_any.region);
+  EXPECT_EQ(box_any.region, book_any.region);
 }
 
 // Thresholds the forest never crosses leave every verdict the rules' own: the veto's plumbing
