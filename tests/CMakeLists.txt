@@ -17,8 +17,10 @@ endif()
 # unstack_add_gtest(NAME SOURCES a.cpp b.cpp LIBS unstack_x ...)
 # Every test gets a timeout (TIMEOUT, default 300 s, times UNSTACK_TEST_TIME_SCALE); the test
 # binaries know where the shared data, the bundled config and the `unstack` executable are.
+# unstack_add_gtest(NAME SOURCES ... [LIBS ...] [TIMEOUT S] [SERIAL]): SERIAL runs the program's
+# tests alone (ctest's RUN_SERIAL), for a claim that holds only on a quiet machine.
 function(unstack_add_gtest name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
@@ -27,9 +29,14 @@ function(unstack_add_gtest name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gmock GTest::gtest_main unstack_warnings
                         unstack_testing ${T_LIBS})
+  set(serial FALSE)
+  if(T_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT ${discovery}
                        PROPERTIES TIMEOUT ${T_TIMEOUT}
                                   ENVIRONMENT "UNSTACK_TEST_TIME_SCALE=${UNSTACK_TEST_TIME_SCALE}"
+                                  RUN_SERIAL ${serial}
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 

@@ -5,7 +5,11 @@ add_dependencies(test_live unstack)
 find_program(FAKENECT_EXE fakenect)
 target_compile_definitions(test_live PRIVATE FAKENECT_EXE="${FAKENECT_EXE}")
 if(TARGET unstack_synth)
-  unstack_add_gtest(test_live_plans SOURCES test_live_plans.cpp LIBS unstack_synth unstack_driver_fakenect TIMEOUT 1200)
+  # Alone: live must keep up with fakenect for its plans to equal replay's. Beside another busy
+  # test it dropped 1-2 frames and planned with other region ids (session 22, and session 21's
+  # build the same).
+  unstack_add_gtest(test_live_plans SOURCES test_live_plans.cpp LIBS unstack_synth unstack_driver_fakenect
+                    TIMEOUT 1200 SERIAL)
   add_dependencies(test_live_plans unstack)
   target_compile_definitions(test_live_plans PRIVATE FAKENECT_EXE="${FAKENECT_EXE}")
 endif()
