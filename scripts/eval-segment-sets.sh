@@ -6,9 +6,11 @@
 # over / under, and the object count.
 #
 #   scripts/eval-segment-sets.sh [--out DIR] [--set NAME=VALUE ...] [--edge-model FILE|none]
+#                                [--region-model FILE|none]
 #
-# --set and --edge-model are passed to every `unstack eval-segment` run (a segmenter parameter
-# override; the learned edge veto's model, none: the rules alone); the JSON
+# --set, --edge-model and --region-model are passed to every `unstack eval-segment` run (a
+# segmenter parameter override; the learned edge veto's model, none: the rules alone; the
+# learned region merge's model, none: no merge); the JSON
 # of each run is written to DIR (default out/eval-segment-sets). Needs a Release build (build/)
 # and ../shared/data/real/osd-learn beside the checkout (the OSD line is skipped without it).
 set -euo pipefail
@@ -32,8 +34,13 @@ while (($#)); do
       extra+=(--edge-model "$2")
       shift 2
       ;;
+    --region-model)
+      [[ $# -ge 2 ]] || { echo "eval-segment-sets: --region-model needs FILE or none" >&2; exit 2; }
+      extra+=(--region-model "$2")
+      shift 2
+      ;;
     -h | --help)
-      sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+      sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
       exit 0
       ;;
     *)

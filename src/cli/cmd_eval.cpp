@@ -661,7 +661,7 @@ int run_eval(const EvalCliOptions& o) {
   std::map<std::string, Cell> cells;  // "dataset|regions"
   const Calibration calib = Calibration::nyu_default();
   SegmenterConfig seg_config;
-  seg_config.edge_model = edge_model_option({}, o.models);
+  set_segmenter_models(seg_config, o.models);
   const Segmenter segmenter(calib, seg_config);
   // Synthetic split.
   const std::vector<std::uint64_t> seeds = split_seeds(o.split, o.seeds);

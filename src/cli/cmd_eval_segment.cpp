@@ -36,6 +36,7 @@ struct EvalOptions {
   std::string filter = to_string(DepthStageConfig{}.filter);
   std::vector<std::string> set;  ///< NAME=VALUE overrides of SegmenterConfig
   std::string edge_model;        ///< --edge-model: empty = the committed model, "none" = rules
+  std::string region_model;      ///< --region-model: empty = the committed model, "none" = off
 };
 
 /// Applies "name=value" to the numeric SegmenterConfig fields (for parameter studies).
@@ -82,6 +83,7 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"occluded_angle_deg", &c.occluded_angle_deg},
                                       {"occluded_corner_deg", &c.occluded_corner_deg},
                                       {"occluded_corner_top", &c.occluded_corner_top},
+                                      {"region_same", &c.region_same},
                                       {"orphan_patch_height", &c.orphan_patch_height},
                                       {"edge_same", &c.edge_same},
                                       {"edge_different", &c.edge_different},
@@ -249,6 +251,7 @@ int run_eval(const EvalOptions& o) {
     total += o.frames.empty() ? recs.back()->size() : o.frames.size();
   }
   const auto edge_model = edge_model_option(o.edge_model);
+  const auto region_model = region_model_option(o.region_model);
   install_interrupt_handlers();
   Progress progress("eval-segment", total);
   std::size_t done = 0;
@@ -259,6 +262,7 @@ int run_eval(const EvalOptions& o) {
     config.depth.filter = parse_depth_filter(o.filter);
     for (const std::string& kv : o.set) apply_setting(config, kv);
     config.edge_model = edge_model;
+    config.region_model = region_model;
     const Segmenter segmenter(rec.info().calibration, config);
     const DepthStage raw_stage(rec.info().calibration, DepthStageConfig{DepthFilter::kNone});
     std::vector<std::size_t> frames = o.frames;
@@ -387,6 +391,9 @@ const bool eval_segment_registered = register_command(
        app.add_option("--edge-model", o->edge_model,
                       "Learned edge veto (default config/models/edges.yml.gz, or "
                       "$UNSTACK_MODELS/edges.yml.gz; none: the rules alone)");
+       app.add_option("--region-model", o->region_model,
+                      "Learned region merge (default config/models/regions.yml.gz, or "
+                      "$UNSTACK_MODELS/regions.yml.gz; none: no merge)");
        return [o] { return run_eval(*o); };
      }});
 

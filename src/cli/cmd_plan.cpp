@@ -166,7 +166,7 @@ int run_plan(const PlanCliOptions& o) {
     network = classify::LearnedSupportModel::load(classify::model_in(o.models, classify::default_support_model()));
   }
   SegmenterConfig config;
-  config.edge_model = edge_model_option({}, o.models);  // the segmenter's
+  set_segmenter_models(config, o.models);  // the segmenter's
   fs::create_directories(o.out);
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
   const Segmenter segmenter(rec->info().calibration, config);

@@ -25,6 +25,7 @@ struct SegmentOptions {
   std::size_t max_frames = 0;
   std::string structure_model;  ///< empty = the default model
   std::string edge_model;       ///< empty = the committed model, "none" = the rules alone
+  std::string region_model;     ///< empty = the committed model, "none" = no learned merge
   bool no_structure = false;
 };
 
@@ -36,7 +37,8 @@ int run_segment(const SegmentOptions& o) {
                                                         : fs::path(o.structure_model));
   }
   SegmenterConfig config;
-  config.edge_model = edge_model_option(o.edge_model);  // before any output, like the models above
+  // Before any output, like the models above.
+  set_segmenter_models(config, {}, o.edge_model, o.region_model);
   auto rec = open_source(o.source);
   fs::create_directories(o.out);
   if (!o.filter.empty()) config.depth.filter = parse_depth_filter(o.filter);
@@ -90,6 +92,9 @@ UNSTACK_COMMAND(segment, "Segment frames into planes and objects (labels, overla
                   app.add_option("--edge-model", o->edge_model,
                                  "Learned edge veto (default config/models/edges.yml.gz, or "
                                  "$UNSTACK_MODELS/edges.yml.gz; none: the rules alone)");
+                  app.add_option("--region-model", o->region_model,
+                                 "Learned region merge (default config/models/regions.yml.gz, "
+                                 "or $UNSTACK_MODELS/regions.yml.gz; none: no merge)");
                   app.add_flag("--no-structure", o->no_structure,
                                "Do not classify regions (no structure_class in N.json)");
                   return [o] { return run_segment(*o); };

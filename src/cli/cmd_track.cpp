@@ -34,7 +34,7 @@ int run_track(const TrackOptions& o) {
                                 o.templates.empty() ? target::default_templates_dir() : o.templates);
   auto rec = open_source(o.source);
   SegmenterConfig seg_config;
-  seg_config.edge_model = edge_model_option({});
+  set_segmenter_models(seg_config);
   const Segmenter segmenter(rec->info().calibration, seg_config);
   std::ofstream file;
   if (!o.out.empty()) {

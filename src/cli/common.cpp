@@ -41,6 +41,19 @@ std::shared_ptr<const EdgeModel> edge_model_option(const std::string& value,
   return EdgeModel::load(value);
 }
 
+std::shared_ptr<const RegionModel> region_model_option(const std::string& value,
+                                                       const std::string& models_dir) {
+  if (value == "none") return nullptr;
+  if (value.empty()) return load_region_model(models_dir);
+  return RegionModel::load(value);
+}
+
+void set_segmenter_models(SegmenterConfig& config, const std::string& models_dir,
+                          const std::string& edge_value, const std::string& region_value) {
+  config.edge_model = edge_model_option(edge_value, models_dir);
+  config.region_model = region_model_option(region_value, models_dir);
+}
+
 std::unique_ptr<Recording> open_source(const SourceOptions& o) {
   std::optional<Calibration> calib;
   if (!o.calibration.empty()) calib = load_calibration(o.calibration);

@@ -13,6 +13,8 @@
 #include "unstack/core/error.hpp"
 #include "unstack/io/source.hpp"
 #include "unstack/segment/edge_model.hpp"
+#include "unstack/segment/region_model.hpp"
+#include "unstack/segment/segmentation.hpp"
 
 namespace unstack::cli {
 
@@ -44,6 +46,16 @@ std::unique_ptr<Recording> open_source(const SourceOptions& options);
 /// Throws ConfigError naming the file when it is missing or unreadable.
 std::shared_ptr<const EdgeModel> edge_model_option(const std::string& value,
                                                    const std::string& models_dir = {});
+
+/// The segmenter's region model for a --region-model value: empty = regions.yml.gz in
+/// `models_dir` (as above), "none" = no learned merge (null), else a file. Throws ConfigError
+/// naming the file when it is missing or unreadable.
+std::shared_ptr<const RegionModel> region_model_option(const std::string& value,
+                                                       const std::string& models_dir = {});
+
+/// Both of the segmenter's models (edge_model_option, region_model_option) into `config`.
+void set_segmenter_models(SegmenterConfig& config, const std::string& models_dir = {},
+                          const std::string& edge_value = {}, const std::string& region_value = {});
 
 /// Installs SIGINT / SIGTERM handlers that set the flag returned by interrupted().
 void install_interrupt_handlers();

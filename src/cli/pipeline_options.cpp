@@ -56,7 +56,7 @@ pipeline::PipelineConfig pipeline_config(const PipelineCliOptions& o, const Cali
   c.templates_dir = o.templates;
   c.plan.model = pipeline::parse_support_model(o.model);
   c.plan.models_dir = o.models;
-  c.segment.edge_model = edge_model_option({}, o.models);
+  set_segmenter_models(c.segment, o.models);
   c.change.settle_frames = o.settle_frames;
   c.async_scene = o.scene_jobs == "background" || (o.scene_jobs == "auto" && paced);
   return c;

@@ -14,6 +14,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "region_merge.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/segment/segmentation.hpp"
 
@@ -642,7 +643,8 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
 
 namespace {
 Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
-                          std::size_t frame_valid_pixels, EdgeSamples* samples = nullptr);
+                          std::size_t frame_valid_pixels, EdgeSamples* samples = nullptr,
+                          RegionSamples* region_samples = nullptr);
 }  // namespace
 
 Segmenter::Segmenter(const Calibration& calibration, SegmenterConfig config)
@@ -655,6 +657,13 @@ Segmentation Segmenter::segment(const Frame& frame) const {
 
 Segmentation Segmenter::segment(const DepthStageResult& d, const RgbImage& rgb) const {
   return segment_core(config_, d, rgb, 0);
+}
+
+RegionSamples Segmenter::region_samples(const Frame& frame) const {
+  const DepthStageResult d = depth_.process(frame);
+  RegionSamples samples;
+  (void)segment_core(config_, d, frame.rgb() ? *frame.rgb() : RgbImage{}, 0, nullptr, &samples);
+  return samples;
 }
 
 EdgeSamples Segmenter::edge_samples(const Frame& frame) const {
@@ -671,7 +680,8 @@ namespace {
 /// The segmentation of one depth stage result. `frame_valid_pixels` (when nonzero) is the valid
 /// pixel count of the whole frame when `d` is a crop of it, for the plane_share test.
 Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, const RgbImage& rgb,
-                          std::size_t frame_valid_pixels, EdgeSamples* samples) {
+                          std::size_t frame_valid_pixels, EdgeSamples* samples,
+                          RegionSamples* region_samples) {
   const int w = d.cloud.width(), h = d.cloud.height();
   const std::size_t n = d.cloud.size();
   const Point3f* P = d.cloud.data();
@@ -2004,6 +2014,31 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     std::vector<std::uint8_t> is_object(outs.size() + 1, 0);
     for (std::size_t k = 0; k < outs.size(); ++k) is_object[k + 1] = outs[k].plane ? 0 : 1;
     join_across_occluders(c, labels, is_object, P, N, w, h, d.gravity);
+
+    // 10. The learned region merge: adjacent object regions the region model calls one object.
+    if (c.region_model != nullptr || region_samples != nullptr) {
+      const std::vector<segment_detail::RegionPair> pairs =
+          segment_detail::region_pairs(c, labels, is_object, P, N, rgb, d.gravity, w, h);
+      if (region_samples != nullptr) {
+        region_samples->width = w;
+        region_samples->height = h;
+        region_samples->patch.assign(labels.begin(), labels.end());
+        for (const auto& rp : pairs) region_samples->edges.push_back({rp.a, rp.b, rp.features});
+      } else if (!pairs.empty()) {
+        std::vector<RegionFeatures> rows;
+        rows.reserve(pairs.size());
+        for (const auto& rp : pairs) rows.push_back(rp.features);
+        const std::vector<float> same = c.region_model->predict(rows);
+        UnionFind merge(is_object.size());
+        bool any = false;
+        for (std::size_t k = 0; k < pairs.size(); ++k) {
+          if (same[k] > c.region_same) any |= merge.unite(pairs[k].a, pairs[k].b);
+        }
+        if (any) {
+          for (auto& l : labels) l = static_cast<std::uint16_t>(merge.find(l));
+        }
+      }
+    }
   }
 
   Segmentation seg;

@@ -103,15 +103,25 @@ void BM_Normals(benchmark::State& state) {
 }
 BENCHMARK(BM_Normals)->Unit(benchmark::kMillisecond);
 
-/// The segmenter as the commands run it: with the committed edge model (config/models/edges.yml.gz;
-/// the library's default config has none).
+/// The segmenter as the commands run it: with the committed edge and region models
+/// (config/models/edges.yml.gz, regions.yml.gz; the library's default config has neither).
 SegmenterConfig product() {
   SegmenterConfig config;
   config.edge_model = load_edge_model();
+  config.region_model = load_region_model();
   return config;
 }
 
-enum class Variant { kProduct, kNoOccludedJoin, kRulesOnly, kNoOrphans, kSession20, kSession21 };
+enum class Variant {
+  kProduct,
+  kNoOccludedJoin,
+  kRulesOnly,
+  kNoOrphans,
+  kSession20,
+  kSession21,
+  kNoRegionMerge,
+  kNoCorner
+};
 
 /// The product's config for a variant.
 SegmenterConfig variant(Variant v) {
@@ -126,15 +136,23 @@ SegmenterConfig variant(Variant v) {
   }
   // Session 20's segmenter: a container's inside shares at least 15 % of its boundary with it.
   if (v == Variant::kSession20) config.interior_share = 0.15;
-  // Session 21's segmenter: no corner test across occluders.
-  if (v == Variant::kSession21) config.occluded_corner_deg = 0.0;
+  // Session 21's segmenter: no corner test across occluders, no learned region merge.
+  if (v == Variant::kSession21) {
+    config.occluded_corner_deg = 0.0;
+    config.region_model = nullptr;
+  }
+  // Without session 22's learned region merge only.
+  if (v == Variant::kNoRegionMerge) config.region_model = nullptr;
+  // Without session 22's corner test across occluders only.
+  if (v == Variant::kNoCorner) config.occluded_corner_deg = 0.0;
   return config;
 }
 
 /// Segmentation after the depth stage (the depth stage is not timed here); the variants without
 /// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
-/// alone), without session 20's orphan patches and fill, with session 20's interior share, and
-/// without session 22's corner test across occluders, for their cost in the same run.
+/// alone), without session 20's orphan patches and fill, with session 20's interior share, as
+/// session 21 segmented (no corner test across occluders, no learned region merge) and without
+/// the region merge alone, for their cost in the same run.
 void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
   if (!have(state)) return;
   const Segmenter seg(data().calib, variant(v));
@@ -151,6 +169,8 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_orphans, Variant::kNoOrphans)
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session20, Variant::kSession20)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session21, Variant::kSession21)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_region_merge, Variant::kNoRegionMerge)
     ->Unit(benchmark::kMillisecond);
 
 /// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a
@@ -170,7 +190,7 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepthSynth, session20, Variant::kSession20)
     ->Unit(benchmark::kMillisecond);
 
 /// The same on a frame where the corner test across occluders joins a box (synth:163: a cube
-/// behind a can, seen on both sides of it), with and without the test (session 21's segmenter).
+/// behind a can, seen on both sides of it), with and without the test.
 void BM_SegmentOccludedCorner(benchmark::State& state, Variant v) {
   static const std::optional<Frame> frame = [] { return open_recording("synth:163")->next(); }();
   static const Calibration calib = open_recording("synth:163")->info().calibration;
@@ -180,7 +200,7 @@ void BM_SegmentOccludedCorner(benchmark::State& state, Variant v) {
 }
 BENCHMARK_CAPTURE(BM_SegmentOccludedCorner, default, Variant::kProduct)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SegmentOccludedCorner, session21, Variant::kSession21)
+BENCHMARK_CAPTURE(BM_SegmentOccludedCorner, no_corner, Variant::kNoCorner)
     ->Unit(benchmark::kMillisecond);
 
 /// Frame in, segmentation out: depth stage + segmentation.

@@ -17,6 +17,7 @@
 #include "unstack/core/image.hpp"
 #include "unstack/depth/depth_stage.hpp"
 #include "unstack/segment/edge_model.hpp"
+#include "unstack/segment/region_model.hpp"
 
 namespace unstack {
 
@@ -248,20 +249,37 @@ struct SegmenterConfig {
   std::shared_ptr<const EdgeModel> edge_model;
   double edge_same = 0.95;
   double edge_different = 0.3;
+  /// Step 10, the learned region merge (session 22; region_model.hpp): a random forest reads
+  /// measures of every two adjacent object regions of the finished segmentation and gives
+  /// P(one object); pairs above region_same are one region (the larger one's id). Null: no
+  /// merge (the library's default; the commands load config/models/regions.yml.gz,
+  /// load_region_model()).
+  std::shared_ptr<const RegionModel> region_model;
+  double region_same = 0.7;
 };
 
-/// Step 4's measures of the edges between patches, for training the edge model: the patch of
-/// every pixel after the noise-pixel growth (UINT32_MAX: none; RGB grid) and, for each edge
-/// between two patches of min_patch_pixels or more, the two patch ids and the features.
-struct EdgeSamples {
+/// The training samples of one of the segmenter's forests: the part (patch or region) of every
+/// pixel (UINT32_MAX: none; RGB grid) and, for each pair the forest would judge, the two part
+/// ids and the features.
+template <class Features>
+struct PairSamples {
   struct Edge {
     std::uint32_t a = 0, b = 0;
-    EdgeFeatures features{};
+    Features features{};
   };
   int width = 0, height = 0;
   std::vector<std::uint32_t> patch;
   std::vector<Edge> edges;
 };
+
+/// Step 4's measures of the edges between patches, for training the edge model: the patch of
+/// every pixel after the noise-pixel growth and, for each edge between two patches of
+/// min_patch_pixels or more, the two patch ids and the features.
+using EdgeSamples = PairSamples<EdgeFeatures>;
+
+/// Step 10's measures, for training the region model: the region of every pixel after step 9
+/// (before any learned merge) and each pair of adjacent object regions with its features.
+using RegionSamples = PairSamples<RegionFeatures>;
 
 /// The segmentation stage. segment() is const and keeps no state: share one instance freely.
 class Segmenter {
@@ -274,6 +292,9 @@ class Segmenter {
   [[nodiscard]] Segmentation segment(const DepthStageResult& depth, const RgbImage& rgb) const;
   /// The edge measures of segment(frame) (the edge model's training samples).
   [[nodiscard]] EdgeSamples edge_samples(const Frame& frame) const;
+  /// The region-pair measures of segment(frame) before step 10 merges anything (the region
+  /// model's training samples; the config's region model is not applied).
+  [[nodiscard]] RegionSamples region_samples(const Frame& frame) const;
 
   /// Re-segments after a change. `changed` is nonzero where the scene changed (RGB grid). An
   /// empty mask returns `previous`. Otherwise only a window around the change's bounding box
