@@ -147,7 +147,7 @@ std::vector<RegionPair> region_pairs(const SegmenterConfig& c,
     // 16 labels at a time while they repeat the one before (vector compares).
     while (end + 16 <= row_end && std::memcmp(lab + end, lab + end - 1, 32) == 0) end += 16;
     while (end < row_end && lab[end] == l) ++end;
-    if (!wanted[l]) {
+    if (l >= L || !wanted[l]) {
       i = end;
       continue;
     }
