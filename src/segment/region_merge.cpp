@@ -47,14 +47,6 @@ double plane_rms(double n, const Eigen::Vector3d& s, const Eigen::Matrix3d& ss) 
   return std::sqrt(std::max(0.0, es.eigenvalues()(0)));
 }
 
-/// The q-quantile of v (reordered).
-double quantile(std::vector<float>& v, double q) {
-  if (v.empty()) return 0;
-  const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[static_cast<std::size_t>(k)];
-}
-
 /// One boundary's sums.
 struct BoundarySums {
   std::uint32_t pairs = 0, with_depth = 0, contact = 0, convex = 0, concave = 0, chroma_n = 0;
@@ -62,6 +54,13 @@ struct BoundarySums {
 };
 
 }  // namespace
+
+double quantile(std::vector<float>& v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<std::size_t>(k)];
+}
 
 std::vector<RegionPair> region_pairs(const SegmenterConfig& c,
                                      const std::vector<std::uint16_t>& labels,

@@ -20,6 +20,9 @@ struct RegionPair {
   RegionFeatures features{};
 };
 
+/// The q-quantile of v (0 when empty; reorders v): element floor(q (size - 1)) of v sorted.
+[[nodiscard]] double quantile(std::vector<float>& v, double q);
+
 /// Every pair of object regions (is_object[label]) adjacent along at least 5 pixel pairs (4-
 /// neighbourhood), with its measures in region_feature_names()' order. P and N are the organised
 /// points and normals (N may be null: no normal measures), rgb may be empty; heights are taken

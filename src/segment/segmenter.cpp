@@ -610,13 +610,8 @@ void join_across_occluders(const SegmenterConfig& c, std::vector<std::uint16_t>&
       (labels[i] == a ? ha : hb).push_back(ht);
     }
     if (ha.empty() || hb.empty()) return false;
-    auto top = [](std::vector<float>& v) {
-      const auto q =
-          v.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(v.size() - 1));
-      std::nth_element(v.begin(), q, v.end());
-      return static_cast<double>(*q);
-    };
-    const double ta = top(ha), tb = top(hb);
+    const double ta = segment_detail::quantile(ha, 0.99);
+    const double tb = segment_detail::quantile(hb, 0.99);
     return std::abs(ta - tb) < c.occluded_corner_top;
   };
   UnionFind join(L);
@@ -2015,7 +2010,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
     for (std::size_t k = 0; k < outs.size(); ++k) is_object[k + 1] = outs[k].plane ? 0 : 1;
     join_across_occluders(c, labels, is_object, P, N, w, h, d.gravity);
 
-    // 10. The learned region merge: adjacent object regions the region model calls one object.
+    // 9. The learned region merge (docs/SEGMENTATION.md, step 10): adjacent object regions the
+    // region model calls one object.
     if (c.region_model != nullptr || region_samples != nullptr) {
       const std::vector<segment_detail::RegionPair> pairs =
           segment_detail::region_pairs(c, labels, is_object, P, N, rgb, d.gravity, w, h);

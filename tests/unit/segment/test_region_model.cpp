@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <set>
 
+#include "best_region.hpp"
 #include "test_support.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/segment/region_model.hpp"
@@ -81,21 +82,7 @@ double best_iou(std::uint64_t seed, int id, synth::ObjectKind kind, const Segmen
   const synth::SynthRecording rec(synth::SynthSpec{seed, synth::SceneKind::kMixed, 1});
   EXPECT_EQ(rec.sequence().at(0).object(id).kind, kind) << "synth:" << seed << " object " << id;
   const Segmentation seg = Segmenter(rec.info().calibration, config).segment(rec.frame(0));
-  const LabelImage gt = rec.render(0).labels;
-  std::map<std::uint16_t, std::size_t> inter, area;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < gt.size(); ++i) {
-    const std::uint16_t l = seg.labels.data()[i];
-    if (l) ++area[l];
-    if (gt.data()[i] != id) continue;
-    ++n;
-    if (l) ++inter[l];
-  }
-  double best = 0;
-  for (const auto& [l, k] : inter) {
-    best = std::max(best, static_cast<double>(k) / static_cast<double>(area[l] + n - k));
-  }
-  return best;
+  return testing::best_region(seg.labels, rec.render(0).labels, static_cast<std::uint16_t>(id)).iou;
 }
 
 // Objects of the training scenes that the segmenter leaves in pieces and the merge joins (train

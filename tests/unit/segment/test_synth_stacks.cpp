@@ -8,11 +8,11 @@
 
 #include <algorithm>
 #include <initializer_list>
-#include <map>
 #include <optional>
 #include <set>
 #include <utility>
 
+#include "best_region.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/synth/ground_truth.hpp"
 #include "unstack/synth/recording.hpp"
@@ -20,29 +20,8 @@
 namespace unstack {
 namespace {
 
-struct Best {
-  std::uint16_t region = 0;
-  double iou = 0;
-};
-
-/// The best-IoU region of ground-truth object `id` (labels are object ids).
-Best best_region(const LabelImage& labels, const LabelImage& gt, std::uint16_t id) {
-  std::map<std::uint16_t, std::size_t> inter, area;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < gt.size(); ++i) {
-    const std::uint16_t l = labels.data()[i];
-    if (l) ++area[l];
-    if (gt.data()[i] != id) continue;
-    ++n;
-    if (l) ++inter[l];
-  }
-  Best b;
-  for (const auto& [l, k] : inter) {
-    const double iou = static_cast<double>(k) / static_cast<double>(area[l] + n - k);
-    if (iou > b.iou) b = {l, iou};
-  }
-  return b;
-}
+using testing::Best;
+using testing::best_region;
 
 /// Whether the scene's ground truth has `supported` resting on `supporter` with `type`.
 bool has_link(const synth::Scene& scene, int supported, int supporter, synth::SupportType type) {
