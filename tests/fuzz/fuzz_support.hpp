@@ -61,10 +61,15 @@ class ScratchDir {
   }
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
-  /// Writes `bytes` to `rel` inside the folder (creating a `labels/` subfolder when named).
+  /// Writes `bytes` to `rel` inside the folder (creating a `labels/` subfolder when named). A
+  /// file whose folder cannot be made (a file `labels` came first) is not written: the harness
+  /// itself never throws. It did once, outside expect_errors(), and a CI run counted that as a
+  /// finding (docs/HARDENING.md, finding 9).
   std::filesystem::path write(const std::string& rel, std::string_view bytes) const {
     const auto p = path_ / rel;
-    std::filesystem::create_directories(p.parent_path());
+    std::error_code ec;
+    std::filesystem::create_directories(p.parent_path(), ec);
+    if (ec) return p;
     std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     return p;
   }
@@ -87,7 +92,8 @@ struct Section {
 ///     P5 4 4 65535\n<32 bytes>
 ///
 /// Names are kept only when they are plain file names ([A-Za-z0-9._-], not "." or ".."), optionally
-/// under `labels/`, so an input never writes outside the scratch folder.
+/// under `labels/`, so an input never writes outside the scratch folder. A file named `labels`
+/// may come first; ScratchDir::write() then skips the `labels/N.png` sections after it.
 inline std::vector<Section> split_sections(const std::uint8_t* data, std::size_t size,
                                            const std::string& first_name) {
   const std::string_view all(reinterpret_cast<const char*>(data), size);

@@ -153,6 +153,19 @@ TEST(FakenectRecording, HandMadeDumpPairs) {
   EXPECT_EQ(r.read(1).origin().rgb_file, (t / "ok" / "r-100.033000-3.ppm").string());
 }
 
+// A file named `labels` (the fuzz input of docs/HARDENING.md finding 9) is no labels folder: the
+// recording reads without labels instead of failing on a path that is not a folder.
+TEST(FakenectRecording, AFileNamedLabelsIsNoLabelsFolder) {
+  TempDir t;
+  const auto dir = make_dump(t / "dump");
+  std::ofstream(dir / "labels") << "not a folder";
+  FakenectRecording r(dir);
+  EXPECT_FALSE(r.info().has_labels);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_FALSE(r.read(0).labels().has_value());
+  EXPECT_TRUE(r.read(1).raw_disparity().has_value());
+}
+
 // Broken dumps: each gives a clear error naming the file and the fault, or a listed problem.
 TEST(FakenectRecording, BrokenDumps) {
   TempDir t;
