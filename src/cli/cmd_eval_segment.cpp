@@ -65,6 +65,9 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
                                       {"coplanar_contact", &c.coplanar_contact},
                                       {"growth_chroma", &c.growth_chroma},
                                       {"growth_chroma_first", &c.growth_chroma_first},
+                                      {"colour_fill_chroma", &c.colour_fill_chroma},
+                                      {"colour_fill_level", &c.colour_fill_level},
+                                      {"colour_fill_share", &c.colour_fill_share},
                                       {"planar_rms", &c.planar_rms},
                                       {"fold_fit", &c.fold_fit},
                                       {"group_fold_fit", &c.group_fold_fit},
@@ -97,6 +100,8 @@ void apply_setting(SegmenterConfig& c, const std::string& kv) {
     *it->second = v;
   } else if (k == "crease_baseline") {
     c.crease_baseline = static_cast<int>(v);
+  } else if (k == "colour_fill_distance") {
+    c.colour_fill_distance = static_cast<int>(v);
   } else if (k == "colour_spares_convex_folds") {
     c.colour_spares_convex_folds = v != 0.0;
   } else if (k == "colour_spares_one_plane") {

@@ -14,6 +14,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "colour_fill.hpp"
 #include "region_merge.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/segment/segmentation.hpp"
@@ -2035,6 +2036,9 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
         }
       }
     }
+
+    // 10. Surfaces without depth by colour (docs/SEGMENTATION.md, step 11).
+    segment_detail::colour_fill(c, labels, P, rgb, w, h);
   }
 
   Segmentation seg;

@@ -120,7 +120,8 @@ enum class Variant {
   kSession20,
   kSession21,
   kNoRegionMerge,
-  kNoCorner
+  kNoCorner,
+  kColourFill
 };
 
 /// The product's config for a variant.
@@ -145,14 +146,18 @@ SegmenterConfig variant(Variant v) {
   if (v == Variant::kNoRegionMerge) config.region_model = nullptr;
   // Without session 22's corner test across occluders only.
   if (v == Variant::kNoCorner) config.occluded_corner_deg = 0.0;
+  // With session 23's colour fill of pixels without depth at its measured setting (off by
+  // default).
+  if (v == Variant::kColourFill) config.colour_fill_distance = 10;
   return config;
 }
 
 /// Segmentation after the depth stage (the depth stage is not timed here); the variants without
 /// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
 /// alone), without session 20's orphan patches and fill, with session 20's interior share, as
-/// session 21 segmented (no corner test across occluders, no learned region merge) and without
-/// the region merge alone, for their cost in the same run.
+/// session 21 segmented (no corner test across occluders, no learned region merge), without
+/// the region merge alone and with the colour fill (off by default), for their cost in the same
+/// run.
 void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
   if (!have(state)) return;
   const Segmenter seg(data().calib, variant(v));
@@ -171,6 +176,8 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session20, Variant::kSession20)
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session21, Variant::kSession21)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_region_merge, Variant::kNoRegionMerge)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, colour_fill, Variant::kColourFill)
     ->Unit(benchmark::kMillisecond);
 
 /// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a

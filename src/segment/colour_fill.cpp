@@ -1,0 +1,104 @@
+#include "colour_fill.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+
+namespace unstack::segment_detail {
+
+std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& labels,
+                        const Point3f* P, const RgbImage& rgb, int w, int h) {
+  if (c.colour_fill_distance <= 0 || rgb.empty() || rgb.width() != w || rgb.height() != h) return 0;
+  const Rgb8* C = rgb.data();
+  const std::uint16_t* L = labels.data();
+  const auto W = static_cast<std::size_t>(w);
+  // The growth writes into `grown` (labels plus the claims), so the share test below can still
+  // take a region's claims back.
+  std::vector<std::uint16_t> grown(labels);
+  std::uint16_t* G = grown.data();
+  auto candidate = [&](std::size_t i) { return G[i] == 0 && !P[i].valid(); };
+  // One queue entry per claimed pixel (and per seed): the pixel, its seed, its distance.
+  struct Entry {
+    std::uint32_t pixel, seed;
+    int dist;
+  };
+  std::vector<Entry> queue;
+  std::uint16_t max_label = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * W + static_cast<std::size_t>(x);
+      if (L[i] == 0) continue;
+      max_label = std::max(max_label, L[i]);
+      // The colour the growth from i compares with is that of the pixel two steps further
+      // inside the region, away from the hole (the border pixel itself is often a blend of the
+      // region's colour and the hole's), or i's own where that is not the region's.
+      std::size_t ref = i;
+      bool seed = false;
+      auto inward = [&](bool hole, bool room, std::size_t r) {
+        if (!hole || seed) return;
+        seed = true;
+        if (room && L[r] == L[i]) ref = r;
+      };
+      inward(x > 0 && candidate(i - 1), x + 2 < w, i + 2);
+      inward(x + 1 < w && candidate(i + 1), x >= 2, i - 2);
+      inward(y > 0 && candidate(i - W), y + 2 < h, i + 2 * W);
+      inward(y + 1 < h && candidate(i + W), y >= 2, i - 2 * W);
+      if (seed)
+        queue.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(ref), 0});
+    }
+  }
+  if (queue.empty()) return 0;
+  const int dark = 3 * c.growth_chroma_min_level;  // on r + g + b
+  constexpr int kDarkStep = 3 * 20;                // 20 levels of the mean, on r + g + b
+  const auto chroma = static_cast<float>(c.colour_fill_chroma);
+  const auto level = static_cast<float>(c.colour_fill_level);
+  // Integer chromaticity and level tests (s = r + g + b): |r_a s_b - r_b s_a| + |g_a s_b -
+  // g_b s_a| < chroma s_a s_b and |s_a - s_b| < level (s_a + s_b).
+  auto same = [&](const Rgb8 a, const Rgb8 b) {
+    const int sa = a.r + a.g + a.b, sb = b.r + b.g + b.b;
+    if (sa < dark || sb < dark)
+      return std::abs(sa - sb) < kDarkStep && sa < 2 * dark && sb < 2 * dark;
+    const int d = std::abs(a.r * sb - b.r * sa) + std::abs(a.g * sb - b.g * sa);
+    return static_cast<float>(d) < chroma * static_cast<float>(sa) * static_cast<float>(sb) &&
+           static_cast<float>(std::abs(sa - sb)) < level * static_cast<float>(sa + sb);
+  };
+  std::vector<std::size_t> claims(static_cast<std::size_t>(max_label) + 1, 0);
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const Entry e = queue[head];
+    if (e.dist >= c.colour_fill_distance) continue;
+    const std::size_t i = e.pixel;
+    const int x = static_cast<int>(i % W);
+    const int y = static_cast<int>(i / W);
+    const Rgb8 s = C[e.seed];
+    const std::uint16_t l = G[i];
+    auto visit = [&](std::size_t j) {
+      if (!candidate(j) || !same(s, C[j])) return;
+      G[j] = l;
+      ++claims[l];
+      queue.push_back({static_cast<std::uint32_t>(j), e.seed, e.dist + 1});
+    };
+    if (x + 1 < w) visit(i + 1);
+    if (y + 1 < h) visit(i + W);
+    if (x > 0) visit(i - 1);
+    if (y > 0) visit(i - W);
+  }
+  // A region keeps its claims only when they are at least colour_fill_share of its own pixels:
+  // a surface that returned depth on part of it (IR-dark, in speckle), not the rim of holes
+  // along any object's outline.
+  std::vector<std::size_t> own(claims.size(), 0);
+  for (std::size_t i = 0; i < labels.size(); ++i) ++own[L[i]];
+  std::vector<std::uint8_t> keep(claims.size(), 0);
+  for (std::size_t l = 1; l < claims.size(); ++l) {
+    keep[l] = claims[l] > 0 &&
+              static_cast<double>(claims[l]) >= c.colour_fill_share * static_cast<double>(own[l]);
+  }
+  std::size_t claimed = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] == 0 && G[i] != 0 && keep[G[i]]) {
+      labels[i] = G[i];
+      ++claimed;
+    }
+  }
+  return claimed;
+}
+
+}  // namespace unstack::segment_detail
