@@ -124,9 +124,21 @@ TEST(LivePlans, FakenectGivesTheReplayPlansOnASyntheticSequence) {
   if (testing::time_scale() > 1.0 && live_stats["dropped"].get<int>() > 0) {
     GTEST_SKIP() << "live dropped " << live_stats["dropped"] << " frames under a sanitizer: plans not compared";
   }
+  // A Release run drops the frames before its first scene's (frame 0 on a quiet machine: live is
+  // still starting). When it drops more, it lost a frame after its first scene, and its history
+  // is not replay's. In session 23, 2 of 17 runs alone on a quiet machine failed; the one whose
+  // stats were printed had dropped 2 frames (one at the source) and planned [15,17,7] where
+  // replay planned [14,17,7], then [14,7]; the 4 printed runs that dropped 1 (frame 0) planned
+  // exactly as replay.
+  if (live_stats["dropped"].get<int>() > first) {
+    GTEST_SKIP() << "live dropped " << live_stats["dropped"] << " frames, more than the " << first
+                 << " before its first scene: another frame history, plans not compared";
+  }
   ASSERT_EQ(live.size(), replay.size());
   for (std::size_t k = 0; k < replay.size(); ++k) {
-    EXPECT_EQ(live[k]["order"], replay[k]["order"]) << "plan " << k << " (live's scenes from frame " << first << ")";
+    EXPECT_EQ(live[k]["order"], replay[k]["order"])
+        << "plan " << k << " (live's scenes from frame " << first << ", " << live_stats["dropped"]
+        << " dropped)";
   }
 }
 
