@@ -26,7 +26,8 @@ SegmenterConfig as_the_commands(bool fill) {
   return c;
 }
 
-/// Pixels whose label differs between a and b; every one must lack depth in `depth`.
+/// The pixels whose label differs between a and b and that have no depth in a.depth; those that
+/// differ and have depth are counted in `with_depth` (the fill must leave none).
 std::size_t changed_without_depth(const Segmentation& a, const Segmentation& b,
                                   std::size_t& with_depth) {
   std::size_t changed = 0;
