@@ -9,25 +9,27 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
                         const Point3f* P, const RgbImage& rgb, int w, int h) {
   if (c.colour_fill_distance <= 0 || rgb.empty() || rgb.width() != w || rgb.height() != h) return 0;
   const Rgb8* C = rgb.data();
-  const std::uint16_t* L = labels.data();
+  // The growth writes its claims into `labels` and remembers them in the queue, so the share
+  // test below can take a region's claims back without a copy of the frame.
+  std::uint16_t* L = labels.data();
   const auto W = static_cast<std::size_t>(w);
-  // The growth writes into `grown` (labels plus the claims), so the share test below can still
-  // take a region's claims back.
-  std::vector<std::uint16_t> grown(labels);
-  std::uint16_t* G = grown.data();
-  auto candidate = [&](std::size_t i) { return G[i] == 0 && !P[i].valid(); };
-  // One queue entry per claimed pixel (and per seed): the pixel, its seed, its distance.
+  auto candidate = [&](std::size_t i) { return L[i] == 0 && !P[i].valid(); };
+  // One queue entry per seed and per claimed pixel: the pixel, its seed, its distance.
   struct Entry {
     std::uint32_t pixel, seed;
     int dist;
   };
   std::vector<Entry> queue;
+  // Each region's own pixels (labels are 16-bit), counted in the same pass as the seeds.
+  std::vector<std::uint32_t> own(std::size_t{1} << 16, 0);
   std::uint16_t max_label = 0;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * W + static_cast<std::size_t>(x);
-      if (L[i] == 0) continue;
-      max_label = std::max(max_label, L[i]);
+      const std::uint16_t l = L[i];
+      ++own[l];
+      if (l == 0) continue;
+      max_label = std::max(max_label, l);
       // The colour the growth from i compares with is that of the pixel two steps further
       // inside the region, away from the hole (the border pixel itself is often a blend of the
       // region's colour and the hole's), or i's own where that is not the region's.
@@ -36,7 +38,7 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
       auto inward = [&](bool hole, bool room, std::size_t r) {
         if (!hole || seed) return;
         seed = true;
-        if (room && L[r] == L[i]) ref = r;
+        if (room && L[r] == l) ref = r;
       };
       inward(x > 0 && candidate(i - 1), x + 2 < w, i + 2);
       inward(x + 1 < w && candidate(i + 1), x >= 2, i - 2);
@@ -69,10 +71,10 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
     const int x = static_cast<int>(i % W);
     const int y = static_cast<int>(i / W);
     const Rgb8 s = C[e.seed];
-    const std::uint16_t l = G[i];
+    const std::uint16_t l = L[i];
     auto visit = [&](std::size_t j) {
       if (!candidate(j) || !same(s, C[j])) return;
-      G[j] = l;
+      L[j] = l;
       ++claims[l];
       queue.push_back({static_cast<std::uint32_t>(j), e.seed, e.dist + 1});
     };
@@ -84,18 +86,18 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
   // A region keeps its claims only when they are at least colour_fill_share of its own pixels:
   // a surface that returned depth on part of it (IR-dark, in speckle), not the rim of holes
   // along any object's outline.
-  std::vector<std::size_t> own(claims.size(), 0);
-  for (std::size_t i = 0; i < labels.size(); ++i) ++own[L[i]];
   std::vector<std::uint8_t> keep(claims.size(), 0);
   for (std::size_t l = 1; l < claims.size(); ++l) {
     keep[l] = claims[l] > 0 &&
               static_cast<double>(claims[l]) >= c.colour_fill_share * static_cast<double>(own[l]);
   }
   std::size_t claimed = 0;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] == 0 && G[i] != 0 && keep[G[i]]) {
-      labels[i] = G[i];
+  for (const Entry& e : queue) {
+    if (e.dist == 0) continue;  // a seed: the region's own pixel
+    if (keep[L[e.pixel]]) {
       ++claimed;
+    } else {
+      L[e.pixel] = 0;
     }
   }
   return claimed;
