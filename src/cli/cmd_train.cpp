@@ -34,6 +34,8 @@ struct TrainOptions {
   std::uint64_t seed = 1;
   std::string only;
   std::string report;
+  std::string edge_model;    ///< empty = the committed model, "none" = the rules alone
+  std::string region_model;  ///< empty = the committed model, "none" = no merge
   StructureTrainingOptions structure;
   SupportTrainingOptions support;
 };
@@ -73,12 +75,16 @@ int run_train(TrainOptions o) {
   const std::vector<std::uint64_t> test_seeds = split_seeds(synth::Split::kTest, o.test_scenes);
   Progress progress("train: scenes", train_seeds.size() + test_seeds.size() + real_frames);
   std::size_t done = 0;
+  // The segmented regions are those the product segments: the committed edge and region models
+  // and the segmenter's defaults, as `unstack segment` and the pipeline run them.
+  SegmenterConfig seg_config;
+  set_segmenter_models(seg_config, {}, o.edge_model, o.region_model);
   auto collect = [&](const LabelledFrame& f, SetSamples& set) {
     if (do_structure) structure_samples(f, &set.gt, &set.seg);
     if (do_support) support_samples(f, &set.support_gt, &set.support_seg);
   };
   {
-    const Segmenter segmenter(Calibration::nyu_default());
+    const Segmenter segmenter(Calibration::nyu_default(), seg_config);
     for (const auto* seeds : {&train_seeds, &test_seeds}) {
       SetSamples& set = seeds == &train_seeds ? synth_train : synth_test;
       for (const std::uint64_t s : *seeds) {
@@ -89,7 +95,7 @@ int run_train(TrainOptions o) {
     }
   }
   for (auto& rec : real) {
-    const Segmenter segmenter(rec->info().calibration);
+    const Segmenter segmenter(rec->info().calibration, seg_config);
     for (std::size_t i = 0; i < rec->size(); ++i) {
       if (interrupted()) return static_cast<int>(ExitCode::kInterrupted);
       progress.update(done++);
@@ -179,6 +185,13 @@ UNSTACK_COMMAND(
       app.add_option("--only", o->only, "Train only one model: structure or support")
           ->check(CLI::IsMember({"structure", "support"}));
       app.add_option("--report", o->report, "Also write the confusion matrices to this file");
+      app.add_option("--edge-model", o->edge_model,
+                     "Learned edge veto of the segmenter (default config/models/edges.yml.gz, "
+                     "or $UNSTACK_MODELS/edges.yml.gz; none: the rules alone)");
+      app.add_option("--region-model", o->region_model,
+                     "Learned region merge of the segmenter (default "
+                     "config/models/regions.yml.gz, or $UNSTACK_MODELS/regions.yml.gz; none: no "
+                     "merge)");
       app.add_option("--structure-lr", o->structure.learning_rate,
                      "Structure: OpenCV LogisticRegression learning rate")
           ->capture_default_str();

@@ -199,8 +199,8 @@ struct SegmenterConfig {
   /// (the thin side band of a plate lying on a box, between the plate's top and the box's),
   /// the one of the same colour takes them, not the nearer. 0: one pass (session 17).
   double growth_chroma_first = 0.1;
-  /// Step 11 (docs/SEGMENTATION.md "Surfaces without depth by colour", session 23), off by
-  /// default (colour_fill_distance 0; 10 is the measured setting): pixels without depth and
+  /// Step 11 (docs/SEGMENTATION.md "Surfaces without depth by colour", session 23; on by
+  /// default since session 24, colour_fill_distance 10, 0 = off): pixels without depth and
   /// without a label are grown into from every region's border at once, up to
   /// colour_fill_distance pixels (geodesic); a pixel is claimed when its chromaticity is within
   /// colour_fill_chroma (L1) and its level within colour_fill_level (|s_a - s_b| / (s_a + s_b),
@@ -208,10 +208,9 @@ struct SegmenterConfig {
   /// growth_chroma_min_level: within 20 levels). A region keeps its claims only when they are at
   /// least colour_fill_share of its own pixels (a surface that returned depth on part of it,
   /// not the holes along an outline). A region then holds pixels without a point: its pixel
-  /// count and 2D box include them, its 3D centroid and box do not. Off because the structure
-  /// classifier, trained on regions without such pixels, loses 1-2 points on segmented regions
-  /// with it until it is retrained.
-  int colour_fill_distance = 0;
+  /// count and 2D box include them, its 3D centroid and box do not. The structure model
+  /// (config/models/structure.yml) is trained on regions segmented with the fill on.
+  int colour_fill_distance = 10;
   double colour_fill_chroma = 0.08;
   double colour_fill_level = 0.2;
   double colour_fill_share = 0.2;

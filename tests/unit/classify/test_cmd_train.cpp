@@ -47,6 +47,25 @@ TEST(CmdTrain, RejectsBadOptions) {
   const auto r = run_unstack("train --out " + d.path().string() + " --scenes 1 --real " +
                              (d / "missing").string());
   EXPECT_EQ(r.exit_code, 3) << r.output;
+  // A segmenter model that is not there is a config error that names the file.
+  const auto m = run_unstack("train --out " + d.path().string() + " --scenes 1 --edge-model " +
+                             (d / "no-edges.yml.gz").string());
+  EXPECT_EQ(m.exit_code, 4) << m.output;
+  EXPECT_NE(m.output.find((d / "no-edges.yml.gz").string()), std::string::npos) << m.output;
+}
+
+// The segmented regions the structure model learns from are the product's: the committed edge
+// and region models are loaded (the rules alone segment otherwise, and the model differs).
+TEST(CmdTrain, SegmentsAsTheCommandsDo) {
+  TempDir a, b;
+  const std::string args =
+      " --only structure --scenes 4 --test-scenes 0 --structure-iterations 200";
+  const auto ra = run_unstack("train --out " + a.path().string() + args, 600);
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  const auto rb = run_unstack(
+      "train --out " + b.path().string() + args + " --edge-model none --region-model none", 600);
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  EXPECT_NE(slurp(a / "structure.yml"), slurp(b / "structure.yml"));
 }
 
 TEST(CmdSegment, WritesStructureClassesWithTheDefaultModel) {

@@ -15,14 +15,14 @@
 namespace unstack {
 namespace {
 
-/// The segmenter as the commands run it, with the fill at its measured setting (10 pixels; the
-/// default is off) or without it.
+/// The segmenter as the commands run it (the fill on, 10 pixels, the default) or without the
+/// fill.
 SegmenterConfig as_the_commands(bool fill) {
   SegmenterConfig c;
   c.edge_model = load_edge_model();
   c.region_model = load_region_model();
-  EXPECT_EQ(c.colour_fill_distance, 0) << "the default";
-  if (fill) c.colour_fill_distance = 10;
+  EXPECT_EQ(c.colour_fill_distance, 10) << "the default";
+  if (!fill) c.colour_fill_distance = 0;
   return c;
 }
 
