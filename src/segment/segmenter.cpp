@@ -15,6 +15,7 @@
 #endif
 
 #include "colour_fill.hpp"
+#include "level_split.hpp"
 #include "region_merge.hpp"
 #include "unstack/core/error.hpp"
 #include "unstack/segment/segmentation.hpp"
@@ -2037,7 +2038,13 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       }
     }
 
-    // 10. Surfaces without depth by colour (docs/SEGMENTATION.md, step 11).
+    // 10. Two objects stacked with flush fronts are cut apart (docs/SEGMENTATION.md, step 12).
+    // New labels are object regions after the existing ones.
+    const std::size_t cut =
+        segment_detail::level_split(c, labels, is_object, P, N, rgb, w, h, d.gravity);
+    for (std::size_t k = 0; k < cut; ++k) outs.push_back({0, false, 0, Eigen::Vector3d::Zero()});
+
+    // 11. Surfaces without depth by colour (docs/SEGMENTATION.md, step 11).
     segment_detail::colour_fill(c, labels, P, rgb, w, h);
   }
 

@@ -121,7 +121,8 @@ enum class Variant {
   kSession21,
   kNoRegionMerge,
   kNoCorner,
-  kNoColourFill
+  kNoColourFill,
+  kNoLevelSplit
 };
 
 /// The product's config for a variant.
@@ -135,17 +136,20 @@ SegmenterConfig variant(Variant v) {
     config.fill_passes = 3;
     config.region_fill_floor = config.min_region_pixels;
     config.colour_fill_distance = 0;
+    config.level_split_colour = 0;
   }
   // Session 20's segmenter: a container's inside shares at least 15 % of its boundary with it.
   if (v == Variant::kSession20) {
     config.interior_share = 0.15;
     config.colour_fill_distance = 0;
+    config.level_split_colour = 0;
   }
   // Session 21's segmenter: no corner test across occluders, no learned region merge.
   if (v == Variant::kSession21) {
     config.occluded_corner_deg = 0.0;
     config.region_model = nullptr;
     config.colour_fill_distance = 0;
+    config.level_split_colour = 0;
   }
   // Without session 22's learned region merge only.
   if (v == Variant::kNoRegionMerge) config.region_model = nullptr;
@@ -153,6 +157,8 @@ SegmenterConfig variant(Variant v) {
   if (v == Variant::kNoCorner) config.occluded_corner_deg = 0.0;
   // Without step 11, the colour fill of pixels without depth (on by default since session 24).
   if (v == Variant::kNoColourFill) config.colour_fill_distance = 0;
+  // Without step 12, the level split of stacked objects (session 24).
+  if (v == Variant::kNoLevelSplit) config.level_split_colour = 0;
   return config;
 }
 
@@ -160,8 +166,9 @@ SegmenterConfig variant(Variant v) {
 /// the join across occluders (docs/SEGMENTATION.md, step 9), without the edge model (the rules
 /// alone), without session 20's orphan patches and fill, with session 20's interior share, as
 /// session 21 segmented (no corner test across occluders, no learned region merge), without
-/// the region merge alone and without the colour fill, for their cost in the same run (the
-/// session variants are those sessions' segmenters, without the colour fill).
+/// the region merge alone, without the colour fill and without the level split, for their cost
+/// in the same run (the session variants are those sessions' segmenters, without the colour fill
+/// and the level split).
 void BM_SegmentAfterDepth(benchmark::State& state, Variant v) {
   if (!have(state)) return;
   const Segmenter seg(data().calib, variant(v));
@@ -182,6 +189,8 @@ BENCHMARK_CAPTURE(BM_SegmentAfterDepth, session21, Variant::kSession21)
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_region_merge, Variant::kNoRegionMerge)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_colour_fill, Variant::kNoColourFill)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SegmentAfterDepth, no_level_split, Variant::kNoLevelSplit)
     ->Unit(benchmark::kMillisecond);
 
 /// The same on a synthetic frame where orphan patches have work (synth:75: two small cans in a

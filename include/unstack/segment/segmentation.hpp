@@ -199,6 +199,18 @@ struct SegmenterConfig {
   /// (the thin side band of a plate lying on a box, between the plate's top and the box's),
   /// the one of the same colour takes them, not the nearer. 0: one pass (session 17).
   double growth_chroma_first = 0.1;
+  /// Step 12 (docs/SEGMENTATION.md "A level split of stacked objects", session 24; before step 11
+  /// in the order the steps run): an object region whose vertical faces change colour at one
+  /// height (Bhattacharyya distance of the 64-bin RGB histograms of its vertical-face pixels
+  /// below and above, at least level_split_colour; 0 = off) where its outline also changes its
+  /// horizontal extent (by more than level_split_extent metres along its main horizontal axis,
+  /// 5th or 95th percentile, between the 1.5 cm bands below and above) is two objects, one
+  /// standing on the other with flush fronts: its pixels above that height become a new region.
+  /// Not when more than level_split_occluded of its boundary pixels border an object region
+  /// nearer by 2 cm (an occluder changes the visible outline too).
+  double level_split_colour = 0.3;
+  double level_split_extent = 0.015;
+  double level_split_occluded = 0.05;
   /// Step 11 (docs/SEGMENTATION.md "Surfaces without depth by colour", session 23; on by
   /// default since session 24, colour_fill_distance 10, 0 = off): pixels without depth and
   /// without a label are grown into from every region's border at once, up to

@@ -71,12 +71,17 @@ class Xvfb {
     const std::string out = sh("Xvfb :" + std::to_string(display_) +
                                " -screen 0 1024x768x24 -nolisten tcp >/dev/null 2>&1 & echo $!");
     pid_ = std::atoi(out.c_str());
-    ready_ = pid_ > 0 && wait_for(
-                             [&] {
-                               return std::filesystem::exists("/tmp/.X11-unix/X" +
-                                                              std::to_string(display_));
-                             },
-                             15s);
+    // Ready when it answers a client, not when its socket appears: under load a viewer
+    // started in between found no display and ran headless (seen once in a local ctest -j2).
+    ready_ = pid_ > 0 &&
+             wait_for(
+                 [&] {
+                   return std::filesystem::exists("/tmp/.X11-unix/X" + std::to_string(display_)) &&
+                          sh("DISPLAY=:" + std::to_string(display_) +
+                             " timeout 5 xdotool getdisplaygeometry >/dev/null "
+                             "2>&1 && echo ok") == "ok\n";
+                 },
+                 15s);
   }
   ~Xvfb() {
     if (pid_ > 0) kill(pid_, SIGTERM);

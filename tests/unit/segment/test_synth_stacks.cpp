@@ -195,7 +195,9 @@ TEST(SegmenterSynth, ObjectsTouchingInDepthForPartOfTheirBoundaryAreSeparate) {
 // test shows the threshold is what separates them. Since session 15 the parallel-face test
 // (SegmenterConfig::parallel_face_pixels) separates them at 30 as well, and since session 17 they
 // are two at 30 without it too (with growth_chroma_first and coplanar_contact; which of the two
-// separates them not looked at): the former code is 30 without all three.
+// separates them not looked at): the former code is 30 without all three. Since session 24 the
+// level split (SegmenterConfig::level_split_colour) separates them in that config as well, so
+// the former code is without it too (and without session 23's colour fill).
 TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   const synth::SynthRecording rec(synth::SynthSpec{60, synth::SceneKind::kMixed, 1});
   const synth::Scene scene = rec.sequence().at(0);
@@ -217,6 +219,8 @@ TEST(SegmenterSynth, BoxStandingOnAFlatBoxIsARegionOfItsOwn) {
   before.parallel_face_pixels = 0;
   before.growth_chroma_first = 0;
   before.coplanar_contact = 0;
+  before.level_split_colour = 0;
+  before.colour_fill_distance = 0;
   const auto [lower30, upper30] = best_of_two(rec, before, 8, 9);
   std::printf(
       "synth:60 boxes 8 / 9, min_patch_pixels 30, no parallel-face test: best IoU %.3f / "
