@@ -7,6 +7,8 @@
 #include <limits>
 #include <numeric>
 
+#include "region_merge.hpp"
+
 namespace unstack::segment_detail {
 
 namespace {
@@ -22,13 +24,6 @@ constexpr std::size_t kMinBand = 20;    // face pixels in each band
 constexpr float kOccluderStep = 0.02f;  // a neighbour nearer by this is an occluder, metres
 constexpr double kTop = 0.9;            // |n . up| above: a horizontal face
 constexpr double kTopClear = 0.01;      // metres
-
-/// The q-quantile of v (reorders v).
-double quantile_of(std::vector<double>& v, double q) {
-  const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[static_cast<std::size_t>(k)];
-}
 
 }  // namespace
 
@@ -72,7 +67,7 @@ std::size_t level_split(const SegmenterConfig& c, std::vector<std::uint16_t>& la
   std::size_t added = 0;
   std::vector<std::uint32_t> face;
   std::vector<std::array<double, 64>> hist;
-  std::vector<double> below, above;
+  std::vector<float> below, above;
   for (std::size_t l = 1; l < nl; ++l) {
     if (!is_object[l] || start[l + 1] - start[l] < kMinVertical) continue;
     const auto first = order.begin() + start[l], last = order.begin() + start[l + 1];
@@ -140,12 +135,12 @@ std::size_t level_split(const SegmenterConfig& c, std::vector<std::uint16_t>& la
     above.clear();
     for (const std::uint32_t i : face) {
       const double dh = height(i) - hcut;
-      if (dh < 0 && dh > -kBand) below.push_back(point(i).dot(axis));
-      if (dh > 0 && dh < kBand) above.push_back(point(i).dot(axis));
+      if (dh < 0 && dh > -kBand) below.push_back(static_cast<float>(point(i).dot(axis)));
+      if (dh > 0 && dh < kBand) above.push_back(static_cast<float>(point(i).dot(axis)));
     }
     if (below.size() <= kMinBand || above.size() <= kMinBand) continue;
-    const double step = std::max(std::abs(quantile_of(above, 0.05) - quantile_of(below, 0.05)),
-                                 std::abs(quantile_of(above, 0.95) - quantile_of(below, 0.95)));
+    const double step = std::max(std::abs(quantile(above, 0.05) - quantile(below, 0.05)),
+                                 std::abs(quantile(above, 0.95) - quantile(below, 0.95)));
     if (step <= c.level_split_extent) continue;
     // Not behind an occluder: few boundary pixels next to a nearer object region.
     std::size_t boundary = 0, occluded = 0;
