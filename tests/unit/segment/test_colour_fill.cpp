@@ -5,10 +5,9 @@
 #include <cstdio>
 
 #include "best_region.hpp"
+#include "commands_config.hpp"
 #include "test_support.hpp"
 #include "unstack/io/recordings.hpp"
-#include "unstack/segment/edge_model.hpp"
-#include "unstack/segment/region_model.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/synth/recording.hpp"
 
@@ -18,9 +17,7 @@ namespace {
 /// The segmenter as the commands run it (the fill on, 10 pixels, the default) or without the
 /// fill.
 SegmenterConfig as_the_commands(bool fill) {
-  SegmenterConfig c;
-  c.edge_model = load_edge_model();
-  c.region_model = load_region_model();
+  SegmenterConfig c = testing::commands_config();
   EXPECT_EQ(c.colour_fill_distance, 10) << "the default";
   if (!fill) c.colour_fill_distance = 0;
   return c;

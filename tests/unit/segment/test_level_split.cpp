@@ -7,10 +7,9 @@
 #include <set>
 
 #include "best_region.hpp"
+#include "commands_config.hpp"
 #include "test_support.hpp"
 #include "unstack/io/recordings.hpp"
-#include "unstack/segment/edge_model.hpp"
-#include "unstack/segment/region_model.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/synth/recording.hpp"
 
@@ -19,9 +18,7 @@ namespace {
 
 /// The segmenter as the commands run it, with the level split (the default) or without it.
 SegmenterConfig as_the_commands(bool split) {
-  SegmenterConfig c;
-  c.edge_model = load_edge_model();
-  c.region_model = load_region_model();
+  SegmenterConfig c = testing::commands_config();
   EXPECT_EQ(c.level_split_colour, 0.3) << "the default";
   if (!split) c.level_split_colour = 0;
   return c;
