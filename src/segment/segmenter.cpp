@@ -2058,6 +2058,7 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
   }
   seg.gravity = d.gravity;
   seg.gravity_source = d.gravity_source;
+  seg.plane = plane;
   seg.depth = d.depth;
   return seg;
 }
@@ -2159,6 +2160,7 @@ Segmentation incremental_full(const Segmentation& fresh_in, const Cloud& cloud,
   }
   seg.gravity = fresh.gravity;
   seg.gravity_source = fresh.gravity_source;
+  seg.plane = fresh.plane;
   seg.depth = fresh.depth;
   return seg;
 }
@@ -2212,7 +2214,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
     return incremental_full(fresh, d.cloud, previous, changed);
   }
 
-  // 1. Depth stage and segmentation of the crop, with the previous frame's table plane and
+  // 1. Depth stage and segmentation of the crop, with the previous frame's dominant plane and
   //    gravity (a crop sees too little to find them reliably).
   const auto W = static_cast<std::size_t>(w);
   const auto CW = static_cast<std::size_t>(cw);
@@ -2234,7 +2236,11 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
     frame_valid += r.pixels;
     if (r.kind == RegionKind::kPlane && (!table || r.pixels > table->pixels)) table = &r;
   }
-  if (table && table->normal.squaredNorm() > 0.5) {
+  // The plane the previous labels were computed against. Only a segmentation that does not
+  // carry it falls back to its largest plane region, which may be a wall.
+  if (previous.plane) {
+    d.plane = previous.plane;
+  } else if (table && table->normal.squaredNorm() > 0.5) {
     PlaneFit fit;
     fit.normal = table->normal;
     fit.offset = -table->normal.dot(table->centroid);
@@ -2532,6 +2538,7 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   }
   seg.gravity = previous.gravity;
   seg.gravity_source = previous.gravity_source;
+  seg.plane = previous.plane;
   return seg;
 }
 

@@ -43,6 +43,9 @@ struct Segmentation {
   std::vector<Region> regions;             ///< sorted by id
   std::optional<Eigen::Vector3d> gravity;  ///< unit, camera frame, from the depth stage
   std::string gravity_source;
+  /// The dominant plane the labels were computed against (camera frame; none when the frame had
+  /// none). The incremental call segments its window against this plane, as the whole frame was.
+  std::optional<PlaneFit> plane;
   /// The filled depth the labels were computed on (metres, RGB grid; empty when unknown). The
   /// incremental call reuses it outside the changed area.
   DepthImage depth;

@@ -1,17 +1,61 @@
 // Incremental segmentation on a synthetic sequence (synth:9:sequence:8: a leaf removed, one
 // added, one moved, a hand passing): with a change mask over the event's object (its ground-truth
 // pixels before and after, dilated by 4), every other object keeps its region id and an added or
-// moved object gets a region with IoU >= 0.5.
+// moved object gets a region with IoU >= 0.5. And the window is segmented against the plane the
+// whole frame was, not the largest plane region (synth:12:sequence:30, where that is a wall).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 
+#include "commands_config.hpp"
 #include "unstack/segment/segmentation.hpp"
 #include "unstack/synth/recording.hpp"
 
 namespace unstack {
 namespace {
+
+/// The change mask of an event: the pixels of `obj` (and of the hand, when there is one) in
+/// either frame, dilated by 4 pixels.
+MaskImage event_mask(const LabelImage& gt0, const LabelImage& gt1, std::uint16_t obj,
+                     std::uint16_t hand) {
+  const int w = gt0.width(), h = gt0.height();
+  std::vector<std::uint8_t> mask(gt0.size(), 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::uint16_t a = gt0.at(x, y), b = gt1.at(x, y);
+      const bool hit = a == obj || b == obj || (hand && (a == hand || b == hand));
+      if (!hit) continue;
+      for (int yy = std::max(0, y - 4); yy <= std::min(h - 1, y + 4); ++yy) {
+        for (int xx = std::max(0, x - 4); xx <= std::min(w - 1, x + 4); ++xx) {
+          mask[static_cast<std::size_t>(yy * w + xx)] = 1;
+        }
+      }
+    }
+  }
+  return MaskImage(w, h, std::move(mask));
+}
+
+/// Each ground-truth object's best IoU with a region of `labels`.
+std::map<std::uint16_t, double> best_iou(const LabelImage& labels, const LabelImage& gt) {
+  std::map<std::uint16_t, std::size_t> area_gt, area;
+  std::map<std::pair<std::uint16_t, std::uint16_t>, std::size_t> inter;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    const std::uint16_t g = gt.data()[i], l = labels.data()[i];
+    if (g) ++area_gt[g];
+    if (l) ++area[l];
+    if (g && l) ++inter[{g, l}];
+  }
+  std::map<std::uint16_t, double> best;
+  for (const auto& [g, a] : area_gt) best[g] = 0;
+  for (const auto& [key, k] : inter) {
+    const double iou =
+        static_cast<double>(k) / static_cast<double>(area_gt[key.first] + area[key.second] - k);
+    best[key.first] = std::max(best[key.first], iou);
+  }
+  return best;
+}
 
 std::uint16_t majority(const LabelImage& labels, const LabelImage& gt, std::uint16_t id) {
   std::map<std::uint16_t, std::size_t> count;
@@ -40,24 +84,12 @@ TEST(SegmenterIncremental, SyntheticSequenceKeepsIdsOfUnchangedObjects) {
     }
     const auto i0 = static_cast<std::size_t>(e.frame - 1), i1 = static_cast<std::size_t>(e.frame);
     const LabelImage gt0 = rec.render(i0).labels, gt1 = rec.render(i1).labels;
-    const int w = gt0.width(), h = gt0.height();
     const auto hand = static_cast<std::uint16_t>(rec.sequence().hand_id);
     const auto obj = static_cast<std::uint16_t>(e.object);
-    std::vector<std::uint8_t> mask(gt0.size(), 0);
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const std::uint16_t a = gt0.at(x, y), b = gt1.at(x, y);
-        const bool hit = a == obj || b == obj || (hand && (a == hand || b == hand));
-        if (!hit) continue;
-        for (int yy = std::max(0, y - 4); yy <= std::min(h - 1, y + 4); ++yy) {
-          for (int xx = std::max(0, x - 4); xx <= std::min(w - 1, x + 4); ++xx) {
-            mask[static_cast<std::size_t>(yy * w + xx)] = 1;
-          }
-        }
-      }
-    }
+    const MaskImage change = event_mask(gt0, gt1, obj, hand);
+    const std::uint8_t* mask = change.data();
     const Segmentation s0 = seg.segment(rec.frame(i0));
-    const Segmentation s1 = seg.segment_incremental(rec.frame(i1), s0, MaskImage(w, h, mask));
+    const Segmentation s1 = seg.segment_incremental(rec.frame(i1), s0, change);
     // The region statistics (updated from the replaced pixels only) equal a full description
     // of the stitched labels and depth.
     {
@@ -109,6 +141,47 @@ TEST(SegmenterIncremental, SyntheticSequenceKeepsIdsOfUnchangedObjects) {
   }
   std::printf("unchanged objects checked for a stable id: %d\n", checked);
   EXPECT_GT(checked, 0);
+}
+
+// synth:12:sequence:30, frame 15 (an object added): the frame's largest plane region is the wall,
+// not the table the depth stage found. The window around the change is segmented against the
+// frame's own plane (Segmentation::plane), so it keeps the 385-pixel sliver of object 10 between
+// a box and a can that the whole frame's segmentation finds (IoU 0.83). Against the wall as the
+// dominant plane it was lost (IoU 0.00).
+TEST(SegmenterIncremental, SegmentsTheWindowAgainstThePlaneTheFrameWasSegmentedAgainst) {
+  const synth::SynthRecording rec(synth::SynthSpec{12, synth::SceneKind::kSequence, 30});
+  const Segmenter seg(rec.info().calibration, testing::commands_config());
+  const synth::SequenceEvent* event = nullptr;
+  for (const synth::SequenceEvent& e : rec.sequence().events) {
+    if (e.frame == 15 && e.type == synth::SequenceEvent::Type::kAdd) event = &e;
+  }
+  ASSERT_NE(event, nullptr);
+  const LabelImage gt0 = rec.render(14).labels, gt1 = rec.render(15).labels;
+  const MaskImage change = event_mask(gt0, gt1, static_cast<std::uint16_t>(event->object),
+                                      static_cast<std::uint16_t>(rec.sequence().hand_id));
+  // The previous segmentation is the whole frame's own, so the window should reproduce it.
+  const Segmentation full = seg.segment(rec.frame(15));
+  ASSERT_TRUE(full.plane.has_value());
+  const Region* largest = nullptr;
+  for (const Region& r : full.regions) {
+    if (r.kind == RegionKind::kPlane && (!largest || r.pixels > largest->pixels)) largest = &r;
+  }
+  ASSERT_NE(largest, nullptr);
+  // The case this test is about: the largest plane region is not the frame's plane.
+  EXPECT_LT(std::abs(largest->normal.dot(full.plane->normal)), 0.9);
+
+  const Segmentation inc = seg.segment_incremental(rec.frame(15), full, change);
+  ASSERT_TRUE(inc.plane.has_value());
+  EXPECT_EQ(inc.plane->normal, full.plane->normal);
+  EXPECT_EQ(inc.plane->offset, full.plane->offset);
+  const auto iou_full = best_iou(full.labels, gt1), iou_inc = best_iou(inc.labels, gt1);
+  EXPECT_GE(iou_full.at(10), 0.5);
+  EXPECT_GE(iou_inc.at(10), 0.5) << "the sliver of object 10 (full: " << iou_full.at(10) << ")";
+  // No object the whole frame's segmentation finds is lost in the window.
+  for (const auto& [id, v] : iou_full) {
+    if (v < 0.5) continue;
+    EXPECT_GE(iou_inc.at(id), 0.5) << "object " << id << " (full: " << v << ")";
+  }
 }
 
 }  // namespace
