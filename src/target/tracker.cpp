@@ -328,35 +328,47 @@ struct TargetTracker::Impl {
       }
       return s;
     }
+    // The object regions with at least half their pixels on the label; else the object region
+    // holding most of the label's pixels, when that is at least kMinLabelShare of them. A plane
+    // region (the table the object lies on) is never the target, nor a region that only touches
+    // the object's border: then the object is not segmented, and the target is lost.
+    constexpr double kMinLabelShare = 0.1;
     std::size_t covered = 0;
     std::uint16_t best = 0;
     std::uint32_t best_n = 0;
     for (auto id : touched) {
       const Region* r = seg.find(id);
-      if (id == 0 || r == nullptr) continue;
+      if (id == 0 || r == nullptr || r->kind != RegionKind::kObject) continue;
       if (count[id] > best_n) {
         best_n = count[id];
         best = id;
       }
-      if (r->kind == RegionKind::kObject && 2 * count[id] >= r->pixels) {
+      if (2 * count[id] >= r->pixels) {
         s.regions.push_back(id);
         covered += count[id];
       }
     }
-    if (s.regions.empty() && best != 0) {
+    if (s.regions.empty() && best != 0 &&
+        static_cast<double>(best_n) >= kMinLabelShare * static_cast<double>(n)) {
       s.regions.push_back(best);
       covered = best_n;
     }
-    std::sort(s.regions.begin(), s.regions.end());
-    s.status = TrackStatus::kFound;
-    s.confidence = static_cast<double>(covered) / static_cast<double>(n);
-    s.pixels = n;
     s.x0 = x0;
     s.y0 = y0;
     s.x1 = x1;
     s.y1 = y1;
     bbox = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
     ever = true;
+    if (s.regions.empty()) {
+      s.status = TrackStatus::kLost;
+      s.note = "label " + std::to_string(want) + " (" + std::to_string(n) +
+               " pixels) is not segmented: no object region holds a tenth of it";
+      return s;
+    }
+    std::sort(s.regions.begin(), s.regions.end());
+    s.status = TrackStatus::kFound;
+    s.confidence = static_cast<double>(covered) / static_cast<double>(n);
+    s.pixels = n;
     return s;
   }
 

@@ -2,6 +2,8 @@
 // each kind of target spec; costs and JSON.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "test_support.hpp"
 #include "unit/target/scene_frames.hpp"
 #include "unit/target/synth_templates.hpp"
@@ -155,6 +157,56 @@ TEST(Tracker, LabelTargetFollowsTheGroundTruth) {
       EXPECT_EQ(s.regions, std::vector<std::uint16_t>{kBook}) << i;
     }
   }
+}
+
+// A label: target whose object is not segmented (its pixels lie on the table's plane region, or
+// a region holds only a sliver of them) is lost, never the table: planning for the table would
+// order everything on it. An object region that holds the object with more (under-segmented) is
+// still the target.
+TEST(Tracker, LabelTargetOnNoObjectRegionIsLostNotThePlane) {
+  const Frame& f = cover().frames[0];
+  const LabelImage& gt = *f.labels();
+  std::map<std::uint16_t, std::size_t> area;
+  for (const std::uint16_t l : gt.pixels()) ++area[l];
+  ASSERT_GT(area[kBook], 1000u);
+  // The largest other label: the region the book's pixels are given to.
+  std::uint16_t host = 0;
+  for (const auto& [l, k] : area) {
+    if (l != 0 && l != kBook && (host == 0 || k > area[host])) host = l;
+  }
+  ASSERT_GT(area[host], 2 * area[kBook]);
+  std::vector<std::uint16_t> px(gt.pixels().begin(), gt.pixels().end());
+  std::size_t sliver = 0;
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    if (px[i] != kBook) continue;
+    // A twentieth of the book (its first pixels in raster order) stays with a small object
+    // region that is mostly elsewhere: the pixels of label 1 (the floor or table of the scene)
+    // are far more than twice as many.
+    px[i] = sliver * 20 < area[kBook] ? std::uint16_t{1} : host;
+    if (px[i] == 1) ++sliver;
+  }
+  ASSERT_GT(area[1], 2 * sliver);
+
+  // The host region a plane: the book's pixels lie on a plane and a sliver of an object region.
+  Segmentation on_plane = ut::segmentation_of(LabelImage(gt.width(), gt.height(), px));
+  for (Region& r : on_plane.regions) {
+    if (r.id == host) r.kind = RegionKind::kPlane;
+  }
+  TargetTracker lost(parse_target("label:9"));
+  const TargetState a = lost.update(f, on_plane);
+  EXPECT_EQ(a.status, TrackStatus::kLost);
+  EXPECT_TRUE(a.regions.empty());
+  EXPECT_NE(a.note.find("label 9 (" + std::to_string(area[kBook]) + " pixels) is not segmented"),
+            std::string::npos)
+      << a.note;
+  EXPECT_NE(a.to_json().dump().find("last_bbox"), std::string::npos);
+
+  // The host region an object: the book under-segmented into it is still found there.
+  const Segmentation merged = ut::segmentation_of(LabelImage(gt.width(), gt.height(), px));
+  TargetTracker found(parse_target("label:9"));
+  const TargetState b = found.update(f, merged);
+  EXPECT_EQ(b.status, TrackStatus::kFound);
+  EXPECT_EQ(b.regions, std::vector<std::uint16_t>{host});
 }
 
 TEST(Tracker, FollowsTheRealSegmentationThroughTheCover) {
