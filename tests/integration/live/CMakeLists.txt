@@ -1,7 +1,8 @@
 # `unstack live` without hardware: under Debian's fakenect on a real dump, and with no Kinect.
 # Alone too: Live.TraceHasOneTrackPerStageWithFrameNumbers needs live to keep enough frames of a
 # 1.6 s recording to re-plan once; in a local ctest -j2 it failed once (replans 0), and with two
-# busy loops beside it 1 of 5 runs (session 23).
+# busy loops beside it 1 of 5 runs (session 23), 4 of 6 (session 25). It now plays the recording
+# three times slower: 6 of 6 passed beside two busy loops.
 unstack_add_gtest(test_live SOURCES test_live.cpp
                   LIBS unstack_driver_fakenect unstack_pipeline unstack_geometry TIMEOUT 240 SERIAL)
 add_dependencies(test_live unstack)

@@ -208,16 +208,18 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
-  // The whole product pipeline, with a target, so that every stage has a track. Under a
-  // sanitizer the recording is played time_scale() times slower: live mode drops what it cannot
-  // keep up with, and at the recorded rate a sanitizer build kept too few frames for the scene to
-  // settle into a plan (replans 0, under ASan).
-  const auto r = run(under_fakenect(slowed_dump(testing::real_data("openiss-desk"), t / "slow"),
-                                    "--timeout " + testing::scaled_arg(0.3) + " --no-events --scene-jobs inline --target px:320,240 "
-                                    "--trace " +
-                                        (t / "trace.json").string() + " --stats " +
-                                        (t / "s.json").string()),
-                     t);
+  // The whole product pipeline, with a target, so that every stage has a track. The recording is
+  // played 3 x time_scale() times slower: live mode drops what it cannot keep up with, and at the
+  // recorded rate a sanitizer build, or a Release build beside two busy loops (4 of 6 runs at
+  // df385ab, session 25), kept too few frames for the scene to settle into a plan (replans 0).
+  // Keeping up at the recorded rate is the other live tests' subject.
+  const auto r =
+      run(under_fakenect(slowed_dump(testing::real_data("openiss-desk"), t / "slow", 3.0),
+                         "--timeout " + testing::scaled_arg(0.3) +
+                             " --no-events --scene-jobs inline --target px:320,240 "
+                             "--trace " +
+                             (t / "trace.json").string() + " --stats " + (t / "s.json").string()),
+          t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(json_lines(r.out).empty());
   std::ifstream in(t / "trace.json");
@@ -225,7 +227,7 @@ TEST(Live, TraceHasOneTrackPerStageWithFrameNumbers) {
   std::ifstream sin(t / "s.json");
   const auto stats = nlohmann::json::parse(sin);
   // --scene-jobs inline: every stage runs once per output frame (how many background jobs finish
-  // within a 1.6 s recording depends on the machine; their rows are tested in
+  // within the recording depends on the machine; their rows are tested in
   // tests/unit/pipeline/test_background_stage.cpp).
   const std::vector<std::string> stages{"depth",     "change",   "smooth", "segment",
                                         "structure", "geometry", "target", "plan"};
