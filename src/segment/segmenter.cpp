@@ -2196,10 +2196,37 @@ Segmentation Segmenter::segment_incremental(const Frame& frame, const Segmentati
   }
   const RgbImage rgb = frame.rgb() ? *frame.rgb() : RgbImage{};
   const SegmenterConfig& c = config_;
-  // Pasted window (the change plus margin) and the crop seen by the segmenter (plus context).
+  // Pasted window (the change, grown to the previous object regions it changes by at least
+  // incremental_region_share, plus margin) and the crop seen by the segmenter (plus context). A
+  // region only partly inside the window would keep its previous labels outside it and take the
+  // window's inside it: an object cut in two.
+  int qx0 = bx0, qy0 = by0, qx1 = bx1, qy1 = by1;
+  if (same_grid && c.incremental_region_share > 0) {
+    std::size_t ids = 1;
+    for (const Region& r : previous.regions) ids = std::max<std::size_t>(ids, r.id + 1u);
+    std::vector<std::uint32_t> hits(ids, 0);
+    for (int y = by0; y <= by1; ++y) {
+      const std::uint8_t* mr = changed.row(y);
+      const std::uint16_t* lr = previous.labels.row(y);
+      for (int x = bx0; x <= bx1; ++x) {
+        if (mr[x] && lr[x] < ids) ++hits[lr[x]];
+      }
+    }
+    for (const Region& r : previous.regions) {
+      if (r.kind != RegionKind::kObject || hits[r.id] == 0 ||
+          static_cast<double>(hits[r.id]) <
+              c.incremental_region_share * static_cast<double>(r.pixels)) {
+        continue;
+      }
+      qx0 = std::min(qx0, r.x0);
+      qy0 = std::min(qy0, r.y0);
+      qx1 = std::max(qx1, r.x1);
+      qy1 = std::max(qy1, r.y1);
+    }
+  }
   const int m = std::max(0, c.incremental_margin), ctx = std::max(0, c.incremental_context);
-  const int px0 = std::max(0, bx0 - m), py0 = std::max(0, by0 - m);
-  const int px1 = std::min(w - 1, bx1 + m), py1 = std::min(h - 1, by1 + m);
+  const int px0 = std::max(0, qx0 - m), py0 = std::max(0, qy0 - m);
+  const int px1 = std::min(w - 1, qx1 + m), py1 = std::min(h - 1, qy1 + m);
   const int cx0 = std::max(0, px0 - ctx), cy0 = std::max(0, py0 - ctx);
   const int cx1 = std::min(w - 1, px1 + ctx), cy1 = std::min(h - 1, py1 + ctx);
   const int cw = cx1 - cx0 + 1, chh = cy1 - cy0 + 1;

@@ -265,11 +265,14 @@ struct SegmenterConfig {
   /// Smaller patches are attached to a neighbour patch (30 until session 13; 20 chosen with
   /// fold_fit: docs/SEGMENTATION.md, "Noise patches and false folds").
   std::size_t min_patch_pixels = 20;
-  /// Incremental segmentation: the re-segmented window is the change's bounding box grown by
-  /// incremental_margin pixels (pasted) plus incremental_context pixels (seen, not pasted);
-  /// beyond incremental_max_share of the frame the whole frame is segmented again.
+  /// Incremental segmentation: the re-segmented window is the change's bounding box, grown to
+  /// the box of every previous object region with at least incremental_region_share of its
+  /// pixels changed (re-segmented whole, not cut by the window), then by incremental_margin
+  /// pixels (pasted) plus incremental_context pixels (seen, not pasted); beyond
+  /// incremental_max_share of the frame the whole frame is segmented again.
   int incremental_margin = 8;
   int incremental_context = 16;
+  double incremental_region_share = 0.1;
   double incremental_max_share = 0.5;
   /// The learned veto on step 4's edge rules (session 18; docs/SEGMENTATION.md, "A learned veto
   /// on the edge rules"): for every edge between two patches of min_patch_pixels or more the

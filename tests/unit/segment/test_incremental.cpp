@@ -2,7 +2,9 @@
 // added, one moved, a hand passing): with a change mask over the event's object (its ground-truth
 // pixels before and after, dilated by 4), every other object keeps its region id and an added or
 // moved object gets a region with IoU >= 0.5. And the window is segmented against the plane the
-// whole frame was, not the largest plane region (synth:12:sequence:30, where that is a wall).
+// whole frame was, not the largest plane region (synth:12:sequence:30, where that is a wall), and
+// grows to an object the change reaches, so that the object is not cut by the window's edge
+// (synth:32:sequence:30).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -182,6 +184,51 @@ TEST(SegmenterIncremental, SegmentsTheWindowAgainstThePlaneTheFrameWasSegmentedA
     if (v < 0.5) continue;
     EXPECT_GE(iou_inc.at(id), 0.5) << "object " << id << " (full: " << v << ")";
   }
+}
+
+// synth:32:sequence:30, frame 22 (an object moved): the change's mask covers 69 of the 395 pixels
+// of object 5 (a box between the moved object and the wall). The window grows to the box of that
+// object's previous region (at least incremental_region_share, a tenth, of its pixels changed), so
+// the object is segmented whole, as in the whole frame (IoU 0.95). Without the growth the window's
+// edge crossed it: it kept its previous labels outside the window and, seen at the crop's border,
+// lost them inside (IoU 0.47).
+TEST(SegmenterIncremental, GrowsTheWindowToAnObjectTheChangeReaches) {
+  const synth::SynthRecording rec(synth::SynthSpec{32, synth::SceneKind::kSequence, 30});
+  const synth::SequenceEvent* event = nullptr;
+  for (const synth::SequenceEvent& e : rec.sequence().events) {
+    if (e.frame == 22 && e.type == synth::SequenceEvent::Type::kMove) event = &e;
+  }
+  ASSERT_NE(event, nullptr);
+  const LabelImage gt1 = rec.render(22).labels;
+  const MaskImage change =
+      event_mask(rec.render(21).labels, gt1, static_cast<std::uint16_t>(event->object),
+                 static_cast<std::uint16_t>(rec.sequence().hand_id));
+  std::size_t changed = 0, area = 0;
+  for (std::size_t i = 0; i < gt1.size(); ++i) {
+    if (gt1.data()[i] != 5) continue;
+    ++area;
+    changed += change.data()[i] ? 1 : 0;
+  }
+  // Object 5 is reached by the change, with more than a tenth of it and not all of it.
+  EXPECT_GT(10 * changed, area);
+  EXPECT_LT(2 * changed, area);
+
+  SegmenterConfig grow = testing::commands_config();
+  ASSERT_EQ(grow.incremental_region_share, 0.1);
+  SegmenterConfig cut = grow;
+  cut.incremental_region_share = 0;  // the window is the change's box alone
+  const Segmenter with(rec.info().calibration, grow), without(rec.info().calibration, cut);
+  const Segmentation full = with.segment(rec.frame(22));
+  const double iou_full = best_iou(full.labels, gt1).at(5);
+  const double iou_grown =
+      best_iou(with.segment_incremental(rec.frame(22), full, change).labels, gt1).at(5);
+  const double iou_cut =
+      best_iou(without.segment_incremental(rec.frame(22), full, change).labels, gt1).at(5);
+  std::printf("object 5: whole frame %.3f, window grown %.3f, window cut %.3f\n", iou_full,
+              iou_grown, iou_cut);
+  EXPECT_GE(iou_full, 0.9);
+  EXPECT_GE(iou_grown, iou_full - 0.02);
+  EXPECT_LT(iou_cut, 0.5);  // the case: without the growth the window cuts the object
 }
 
 }  // namespace
