@@ -187,9 +187,9 @@ TEST(SegmenterIncremental, SegmentsTheWindowAgainstThePlaneTheFrameWasSegmentedA
 }
 
 // synth:32:sequence:30, frame 22 (an object moved): the change's mask covers 69 of the 395 pixels
-// of object 5 (a box between the moved object and the wall). The window grows to the box of that
-// object's previous region (at least incremental_region_share, a tenth, of its pixels changed), so
-// the object is segmented whole, as in the whole frame (IoU 0.95). Without the growth the window's
+// of object 5, beside the moved object. The window grows to the bounding box of that object's
+// previous region (at least incremental_region_share, a tenth, of its pixels changed), so the
+// object is segmented whole, as in the whole frame (IoU 0.95). Without the growth the window's
 // edge crossed it: it kept its previous labels outside the window and, seen at the crop's border,
 // lost them inside (IoU 0.47).
 TEST(SegmenterIncremental, GrowsTheWindowToAnObjectTheChangeReaches) {
