@@ -126,16 +126,7 @@ TEST(SegmenterIncremental, SyntheticSequenceKeepsIdsOfUnchangedObjects) {
       ++checked;
     }
     if (e.type != T::kRemove && area1[obj] >= 500) {
-      double best = 0;
-      std::map<std::uint16_t, std::size_t> inter, area;
-      for (std::size_t i = 0; i < gt1.size(); ++i) {
-        const std::uint16_t l = s1.labels.data()[i];
-        if (l) ++area[l];
-        if (l && gt1.data()[i] == obj) ++inter[l];
-      }
-      for (const auto& [l, k] : inter) {
-        best = std::max(best, static_cast<double>(k) / static_cast<double>(area[l] + area1[obj] - k));
-      }
+      const double best = best_iou(s1.labels, gt1).at(obj);
       std::printf("event frame %d (%s): changed object %u best IoU %.3f\n", e.frame,
                   synth::to_string(e.type), unsigned{obj}, best);
       EXPECT_GE(best, 0.5) << "changed object " << obj << " at frame " << e.frame;
