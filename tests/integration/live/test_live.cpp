@@ -112,14 +112,19 @@ TEST(Live, NoKinectExitsFiveWithOneLine) {
 // The recorded frames arrive with the same pixels as the file reader gives (live mode may drop a
 // frame when this machine is busy: every frame is then either output or counted as dropped), the
 // end of the recording (where a sync reader would block forever) is detected, and the run exits 0.
+// Under a sanitizer the recording is played time_scale() times slower, so that build sees frames at
+// the rate a Release build does (the TSan step dropped 6 of 50 at the recorded rate); a Release
+// build plays it as recorded.
 TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
   UNSTACK_REQUIRE_FAKENECT();
   UNSTACK_REQUIRE_REAL_DATA("openiss-desk");
   TempDir t;
   const auto dump = testing::real_data("openiss-desk");
   // The driver alone: registration only, so a busy machine drops as little as possible.
-  const auto r = run(
-      under_fakenect(dump, "--stages depth --timeout " + testing::scaled_arg(0.5) + " --stats " + (t / "s.json").string()), t);
+  const auto r = run(under_fakenect(slowed_dump(dump, t / "slow"),
+                                    "--stages depth --timeout " + testing::scaled_arg(0.5) +
+                                        " --stats " + (t / "s.json").string()),
+                     t);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   FakenectRecording rec(dump);
   std::map<std::uint32_t, std::size_t> by_device_time;
@@ -146,8 +151,8 @@ TEST(Live, FakenectDeliversTheRecordingAndEndsCleanly) {
     EXPECT_DOUBLE_EQ(events[i]["valid_depth"].get<double>(), expected) << i;
   }
   EXPECT_NE(r.err.find("end of stream: end of the fakenect recording"), std::string::npos) << r.err;
-  // The recording lasts 1.6 s; start-up and exit add a few seconds at most (a sanitizer build's
-  // start-up and exit are time_scale() times slower).
+  // The recording lasts 1.6 s (time_scale() times that under a sanitizer); start-up and exit add a
+  // few seconds at most (a sanitizer build's start-up and exit are time_scale() times slower).
   EXPECT_LT(r.seconds, testing::scaled(15.0));
   EXPECT_EQ(stats["frames"], events.size());
   EXPECT_EQ(stats["stalls"], 0);  // the event loop reports the end: no watchdog wait
