@@ -20,14 +20,22 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
     int dist;
   };
   std::vector<Entry> queue;
-  // Each region's own pixels (labels are 16-bit), counted in the same pass as the seeds.
+  // Each region's own pixels (labels are 16-bit), counted in the same pass as the seeds, by runs
+  // of one label (the run's count in a register, not a load and store of own[l] per pixel).
   std::vector<std::uint32_t> own(std::size_t{1} << 16, 0);
   std::uint16_t max_label = 0;
+  std::uint16_t run_label = 0;
+  std::uint32_t run = 0;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * W + static_cast<std::size_t>(x);
       const std::uint16_t l = L[i];
-      ++own[l];
+      if (l != run_label) {
+        own[run_label] += run;
+        run_label = l;
+        run = 0;
+      }
+      ++run;
       if (l == 0) continue;
       max_label = std::max(max_label, l);
       // The colour the growth from i compares with is that of the pixel two steps further
@@ -48,6 +56,7 @@ std::size_t colour_fill(const SegmenterConfig& c, std::vector<std::uint16_t>& la
         queue.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(ref), 0});
     }
   }
+  own[run_label] += run;
   if (queue.empty()) return 0;
   const int dark = 3 * c.growth_chroma_min_level;  // on r + g + b
   constexpr int kDarkStep = 3 * 20;                // 20 levels of the mean, on r + g + b

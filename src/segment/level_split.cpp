@@ -39,18 +39,32 @@ std::size_t level_split(const SegmenterConfig& c, std::vector<std::uint16_t>& la
   const auto W = static_cast<std::size_t>(w);
   const std::size_t n = labels.size();
   const std::size_t nl = is_object.size();
-  // The pixels of every object label, in raster order (a counting sort).
+  // The pixels of every object label, in raster order (a counting sort). Both passes go by runs
+  // of one label (a row crosses few regions): a count or position kept in a register, not a
+  // load and store of the same table entry per pixel.
   std::vector<std::uint32_t> start(nl + 1, 0);
-  for (const std::uint16_t l : labels) {
-    if (l < nl && is_object[l]) ++start[l + 1u];
+  auto counted = [&](std::uint16_t l) { return l < nl && is_object[l]; };
+  for (std::size_t i = 0; i < n;) {
+    const std::uint16_t l = labels[i];
+    std::size_t j = i + 1;
+    while (j < n && labels[j] == l) ++j;
+    if (counted(l)) start[l + 1u] += static_cast<std::uint32_t>(j - i);
+    i = j;
   }
   std::partial_sum(start.begin(), start.end(), start.begin());
   std::vector<std::uint32_t> order(start[nl]);
   {
     std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n;) {
       const std::uint16_t l = labels[i];
-      if (l < nl && is_object[l]) order[at[l]++] = static_cast<std::uint32_t>(i);
+      std::size_t j = i + 1;
+      while (j < n && labels[j] == l) ++j;
+      if (counted(l)) {
+        std::uint32_t* out = order.data() + at[l];
+        for (std::size_t k = i; k < j; ++k) *out++ = static_cast<std::uint32_t>(k);
+        at[l] += static_cast<std::uint32_t>(j - i);
+      }
+      i = j;
     }
   }
   const Eigen::Vector3d up = gravity ? Eigen::Vector3d(-*gravity) : Eigen::Vector3d(0, -1, 0);

@@ -63,6 +63,19 @@ void store_box(__m128 lo, __m128 hi, float* lo3, float* hi3) {
 #endif
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+/// The first index in [from, end) with p[index] != 0, else end; eight bytes at a time over
+/// zeros.
+int next_nonzero(const std::uint8_t* p, int from, int end) {
+  int x = from;
+  for (; x + 8 <= end; x += 8) {
+    std::uint64_t word = 0;
+    std::memcpy(&word, p + x, sizeof word);
+    if (word != 0) break;
+  }
+  while (x < end && p[x] == 0) ++x;
+  return x;
+}
 /// How far (pixels) across unlabelled pixels two patches still count as neighbours.
 constexpr int kGap = 4;
 /// Two patches whose mean chromaticities (r, g over r + g + b) along their boundary differ by
@@ -754,7 +767,10 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
       constexpr int kRaisedGap = 6;
       std::vector<std::uint32_t> comp;
       for (std::size_t s0 = 0; s0 < n; ++s0) {
-        if (cand[s0] != 1) continue;
+        // The next candidate not yet visited (memchr: most of the frame is not a candidate).
+        const void* next = std::memchr(cand.data() + s0, 1, n - s0);
+        if (next == nullptr) break;
+        s0 = static_cast<std::size_t>(static_cast<const std::uint8_t*>(next) - cand.data());
         comp.clear();
         comp.push_back(static_cast<std::uint32_t>(s0));
         cand[s0] = 2;
@@ -1002,7 +1018,8 @@ Segmentation segment_core(const SegmenterConfig& c, const DepthStageResult& d, c
               static_cast<std::uint8_t>(o[w - 2] | up[w - 1] | down[w - 1]);
         }
         for (int x = 0; x < w; ++x) {
-          if (!near[static_cast<std::size_t>(x)]) continue;
+          x = next_nonzero(near.data(), x, w);  // most pixels have no open neighbour
+          if (x == w) break;
           const std::size_t i = at(x, y);
           if (patch[i] == kNone) continue;
           if ((x > 0 && claimable(i, i - 1)) || (x + 1 < w && claimable(i, i + 1)) ||
